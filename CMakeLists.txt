@@ -1,0 +1,90 @@
+cmake_minimum_required(VERSION 3.22)
+project(pneutune VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(PNEUTUNE_WERROR "Treat warnings as errors" OFF)
+option(PNEUTUNE_SANITIZE "Build with AddressSanitizer + UBSan" OFF)
+set(PNEUTUNE_IS_TOP_LEVEL ${PROJECT_IS_TOP_LEVEL})
+option(PNEUTUNE_BUILD_TESTS "Build tests and benchmarks" ${PNEUTUNE_IS_TOP_LEVEL})
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Ceres REQUIRED)
+find_package(NLopt REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+find_package(Threads REQUIRED)
+
+add_library(pneutune_warnings INTERFACE)
+target_compile_options(pneutune_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
+                       $<$<BOOL:${PNEUTUNE_WERROR}>:-Werror>)
+if(PNEUTUNE_SANITIZE)
+  target_compile_options(pneutune_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
+                         -fno-sanitize-recover=all)
+  target_link_options(pneutune_warnings INTERFACE -fsanitize=address,undefined)
+endif()
+
+configure_file(cmake/version.h.in ${PROJECT_BINARY_DIR}/generated/pneutune/version.h @ONLY)
+
+# core: models, controllers, simulator, metrics, file I/O. Eigen + nlohmann-json only.
+file(GLOB PNEUTUNE_CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp)
+add_library(pneutune_core ${PNEUTUNE_CORE_SOURCES})
+add_library(pneutune::core ALIAS pneutune_core)
+set_target_properties(pneutune_core PROPERTIES EXPORT_NAME core POSITION_INDEPENDENT_CODE ON)
+target_include_directories(pneutune_core PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/generated>
+  $<INSTALL_INTERFACE:include>)
+target_link_libraries(pneutune_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
+                      PRIVATE $<BUILD_INTERFACE:pneutune_warnings>)
+
+# identify: Ceres output-error fits.
+file(GLOB PNEUTUNE_IDENTIFY_SOURCES CONFIGURE_DEPENDS src/identify/*.cpp)
+add_library(pneutune_identify ${PNEUTUNE_IDENTIFY_SOURCES})
+add_library(pneutune::identify ALIAS pneutune_identify)
+set_target_properties(pneutune_identify PROPERTIES EXPORT_NAME identify)
+target_link_libraries(pneutune_identify PUBLIC pneutune_core Ceres::ceres
+                      PRIVATE $<BUILD_INTERFACE:pneutune_warnings>)
+
+# tune: NLopt closed-loop gain tuning.
+file(GLOB PNEUTUNE_TUNE_SOURCES CONFIGURE_DEPENDS src/tune/*.cpp)
+add_library(pneutune_tune ${PNEUTUNE_TUNE_SOURCES})
+add_library(pneutune::tune ALIAS pneutune_tune)
+set_target_properties(pneutune_tune PROPERTIES EXPORT_NAME tune)
+target_link_libraries(pneutune_tune PUBLIC pneutune_core NLopt::nlopt
+                      PRIVATE $<BUILD_INTERFACE:pneutune_warnings>)
+
+file(GLOB PNEUTUNE_IDENTIFY_APP CONFIGURE_DEPENDS identify/*.cpp)
+add_executable(pneutune-identify ${PNEUTUNE_IDENTIFY_APP})
+target_link_libraries(pneutune-identify PRIVATE pneutune_identify pneutune_warnings)
+file(GLOB PNEUTUNE_TUNE_APP CONFIGURE_DEPENDS tune/*.cpp)
+add_executable(pneutune-tune ${PNEUTUNE_TUNE_APP})
+target_link_libraries(pneutune-tune PRIVATE pneutune_tune pneutune_warnings)
+if(TARGET CLI11::CLI11)
+  target_link_libraries(pneutune-identify PRIVATE CLI11::CLI11)
+  target_link_libraries(pneutune-tune PRIVATE CLI11::CLI11)
+endif()
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+install(TARGETS pneutune_core pneutune_identify pneutune_tune EXPORT pneutuneTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS pneutune-identify pneutune-tune RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/pneutune DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(FILES ${PROJECT_BINARY_DIR}/generated/pneutune/version.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/pneutune)
+install(EXPORT pneutuneTargets NAMESPACE pneutune:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pneutune)
+configure_package_config_file(cmake/pneutuneConfig.cmake.in ${PROJECT_BINARY_DIR}/pneutuneConfig.cmake
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pneutune)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/pneutuneConfigVersion.cmake COMPATIBILITY SameMajorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/pneutuneConfig.cmake ${PROJECT_BINARY_DIR}/pneutuneConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pneutune)
+
+if(PNEUTUNE_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,85 @@
+#include "pneutune/io/atomic_file.h"
+
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "pneutune/io/error.h"
+
+namespace pneutune {
+
+AtomicFile::AtomicFile(std::string path) : path_(std::move(path)) {
+  tmp_ = path_ + ".tmp." + std::to_string(::getpid());
+  f_ = std::fopen(tmp_.c_str(), "wb");
+  if (!f_) throw InputError(path_ + ": cannot open for writing: " + std::strerror(errno));
+}
+
+AtomicFile::~AtomicFile() {
+  if (f_) {
+    std::fclose(f_);
+    std::remove(tmp_.c_str());
+  }
+}
+
+void AtomicFile::Write(const std::string& s) {
+  if (std::fwrite(s.data(), 1, s.size(), f_) != s.size()) {
+    throw InputError(path_ + ": write failed: " + std::strerror(errno));
+  }
+}
+
+void AtomicFile::Commit() {
+  const bool ok = std::fflush(f_) == 0 && ::fsync(::fileno(f_)) == 0;
+  const int err = errno;
+  const bool closed = std::fclose(f_) == 0;
+  f_ = nullptr;
+  if (!ok || !closed) {
+    std::remove(tmp_.c_str());
+    throw InputError(path_ + ": write failed: " + std::strerror(err));
+  }
+  if (std::rename(tmp_.c_str(), path_.c_str()) != 0) {
+    const int e = errno;
+    std::remove(tmp_.c_str());
+    throw InputError(path_ + ": cannot replace file: " + std::strerror(e));
+  }
+}
+
+void WriteFileAtomic(const std::string& path, const std::string& content) {
+  AtomicFile f(path);
+  f.Write(content);
+  f.Commit();
+}
+
+std::string ReadFile(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw InputError(path + ": is a directory, expected a file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path + ": cannot open: " + std::strerror(errno));
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  if (in.bad()) throw InputError(path + ": read failed");
+  return ss.str();
+}
+
+void RefuseOverwrite(const std::string& output, const std::vector<std::string>& inputs) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path out = fs::weakly_canonical(fs::absolute(output, ec), ec);
+  struct stat so {};
+  const bool out_exists = ::stat(output.c_str(), &so) == 0;
+  for (const auto& in : inputs) {
+    std::error_code ec2;
+    const fs::path p = fs::weakly_canonical(fs::absolute(in, ec2), ec2);
+    struct stat si {};
+    const bool same_inode = out_exists && ::stat(in.c_str(), &si) == 0 && si.st_dev == so.st_dev && si.st_ino == so.st_ino;
+    if (same_inode || (!ec && !ec2 && p == out)) {
+      throw InputError(output + ": output would overwrite the input " + in + "; choose another --out");
+    }
+  }
+}
+
+}  // namespace pneutune

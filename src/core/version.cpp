@@ -1,0 +1,1 @@
+#include "pneutune/version.h"

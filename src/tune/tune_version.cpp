@@ -1,0 +1,2 @@
+// Library marker: tuning (NLopt) sources live beside this file.
+#include "pneutune/version.h"

@@ -1,0 +1,38 @@
+find_package(GTest REQUIRED)
+find_package(benchmark QUIET)
+include(GoogleTest)
+
+# One test executable per library; each *_test.cpp tests one header.
+foreach(lib core identify tune)
+  file(GLOB _srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${lib}/*_test.cpp)
+  if(_srcs)
+    add_executable(pneutune_${lib}_tests ${_srcs})
+    target_link_libraries(pneutune_${lib}_tests PRIVATE pneutune_${lib} pneutune_warnings GTest::gtest_main)
+    target_compile_definitions(pneutune_${lib}_tests PRIVATE
+      PNEUTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PNEUTUNE_BINARY_DIR="${PROJECT_BINARY_DIR}")
+    if(lib STREQUAL "core")
+      target_link_libraries(pneutune_${lib}_tests PRIVATE Ceres::ceres)
+    endif()
+    gtest_discover_tests(pneutune_${lib}_tests DISCOVERY_TIMEOUT 60
+                         WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
+  endif()
+endforeach()
+
+if(benchmark_FOUND)
+  file(GLOB _bench CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp)
+  if(_bench)
+    add_executable(pneutune_bench ${_bench})
+    target_link_libraries(pneutune_bench PRIVATE pneutune_identify pneutune_tune benchmark::benchmark)
+    target_compile_definitions(pneutune_bench PRIVATE PNEUTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  endif()
+endif()
+
+# Command-line tests (README examples, bad-input corpus): scripts in tests/cli/.
+file(GLOB _cli CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cmake)
+foreach(_script ${_cli})
+  get_filename_component(_name ${_script} NAME_WE)
+  add_test(NAME cli.${_name}
+           COMMAND ${CMAKE_COMMAND} -DIDENTIFY=$<TARGET_FILE:pneutune-identify>
+                   -DTUNE=$<TARGET_FILE:pneutune-tune> -DSRC=${PROJECT_SOURCE_DIR}
+                   -DWORK=${CMAKE_CURRENT_BINARY_DIR}/cli_${_name} -P ${_script})
+endforeach()
