@@ -1,0 +1,137 @@
+#include "pneutune/io/json_fields.h"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+
+#include "pneutune/io/atomic_file.h"
+#include "pneutune/io/error.h"
+
+namespace pneutune {
+
+namespace {
+std::string TypeName(const nlohmann::json& v) {
+  if (v.is_null()) return "null";
+  if (v.is_boolean()) return std::string("boolean ") + (v.get<bool>() ? "true" : "false");
+  if (v.is_number()) return "number " + v.dump();
+  if (v.is_string()) return "string " + v.dump();
+  if (v.is_array()) return "an array";
+  return "an object";
+}
+
+// nlohmann reports a byte offset; turn it into line:column for the message.
+std::string LineColumn(const std::string& text, std::size_t byte) {
+  byte = std::min(byte, text.size());
+  std::size_t line = 1, col = 1;
+  for (std::size_t i = 0; i + 1 < byte; ++i) {
+    if (text[i] == '\n') {
+      ++line;
+      col = 1;
+    } else {
+      ++col;
+    }
+  }
+  return std::to_string(line) + ":" + std::to_string(col);
+}
+}  // namespace
+
+nlohmann::json ParseJson(const std::string& text, const std::string& source) {
+  try {
+    return nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    std::string what = e.what();
+    const auto pos = what.find("parse error");
+    if (pos != std::string::npos) what = what.substr(pos);
+    throw InputError(source + ":" + LineColumn(text, e.byte) + ": invalid JSON: " + what);
+  }
+}
+
+nlohmann::json ReadJsonFile(const std::string& path) { return ParseJson(ReadFile(path), path); }
+
+JsonObjectReader::JsonObjectReader(const nlohmann::json& j, std::string source, std::string where)
+    : j_(j), source_(std::move(source)), where_(std::move(where)) {
+  if (!j_.is_object()) {
+    throw InputError(source_ + ": " + (where_.empty() ? std::string("top level") : where_) +
+                     ": expected an object, got " + TypeName(j_));
+  }
+}
+
+std::string JsonObjectReader::Path(const std::string& key) const {
+  return where_.empty() ? key : where_ + "." + key;
+}
+
+void JsonObjectReader::Fail(const std::string& key, const std::string& expected, const std::string& got) const {
+  throw InputError(source_ + ": " + Path(key) + ": expected " + expected + ", got " + got);
+}
+
+bool JsonObjectReader::Has(const std::string& key) const { return j_.contains(key); }
+
+double JsonObjectReader::Number(const std::string& key) {
+  used_.push_back(key);
+  if (!j_.contains(key)) Fail(key, "a number (required key missing)", "nothing");
+  const auto& v = j_.at(key);
+  if (!v.is_number()) Fail(key, "a number", TypeName(v));
+  const double x = v.get<double>();
+  if (!std::isfinite(x)) Fail(key, "a finite number", v.dump());
+  return x;
+}
+
+double JsonObjectReader::Number(const std::string& key, double fallback) {
+  if (!j_.contains(key)) {
+    used_.push_back(key);
+    return fallback;
+  }
+  return Number(key);
+}
+
+std::string JsonObjectReader::String(const std::string& key) {
+  used_.push_back(key);
+  if (!j_.contains(key)) Fail(key, "a string (required key missing)", "nothing");
+  const auto& v = j_.at(key);
+  if (!v.is_string()) Fail(key, "a string", TypeName(v));
+  return v.get<std::string>();
+}
+
+std::string JsonObjectReader::String(const std::string& key, const std::string& fallback) {
+  if (!j_.contains(key)) {
+    used_.push_back(key);
+    return fallback;
+  }
+  return String(key);
+}
+
+bool JsonObjectReader::Bool(const std::string& key, bool fallback) {
+  used_.push_back(key);
+  if (!j_.contains(key)) return fallback;
+  const auto& v = j_.at(key);
+  if (!v.is_boolean()) Fail(key, "true or false", TypeName(v));
+  return v.get<bool>();
+}
+
+JsonObjectReader JsonObjectReader::Object(const std::string& key) {
+  used_.push_back(key);
+  if (!j_.contains(key)) Fail(key, "an object (required key missing)", "nothing");
+  return JsonObjectReader(j_.at(key), source_, Path(key));
+}
+
+void JsonObjectReader::Allow(const std::string& key) { used_.push_back(key); }
+
+void JsonObjectReader::Finish() const {
+  for (auto it = j_.begin(); it != j_.end(); ++it) {
+    if (std::find(used_.begin(), used_.end(), it.key()) == used_.end()) {
+      std::string known;
+      for (const auto& k : used_) known += (known.empty() ? "" : ", ") + k;
+      throw InputError(source_ + ": " + Path(it.key()) + ": unknown key (expected one of: " + known + ")");
+    }
+  }
+}
+
+std::string FormatDouble(double x) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, x);
+  return std::string(buf, r.ptr);
+}
+
+std::string DumpJson(const nlohmann::json& j) { return j.dump(2) + "\n"; }
+
+}  // namespace pneutune
