@@ -3,6 +3,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
@@ -13,8 +14,12 @@
 
 namespace pneutune {
 
+namespace {
+std::atomic<unsigned> g_tmp_counter{0};
+}
+
 AtomicFile::AtomicFile(std::string path) : path_(std::move(path)) {
-  tmp_ = path_ + ".tmp." + std::to_string(::getpid());
+  tmp_ = path_ + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(g_tmp_counter++);
   f_ = std::fopen(tmp_.c_str(), "wb");
   if (!f_) throw InputError(path_ + ": cannot open for writing: " + std::strerror(errno));
 }
@@ -27,12 +32,14 @@ AtomicFile::~AtomicFile() {
 }
 
 void AtomicFile::Write(const std::string& s) {
+  if (!f_) throw InputError(path_ + ": write after commit");
   if (std::fwrite(s.data(), 1, s.size(), f_) != s.size()) {
     throw InputError(path_ + ": write failed: " + std::strerror(errno));
   }
 }
 
 void AtomicFile::Commit() {
+  if (!f_) throw InputError(path_ + ": committed twice");
   const bool ok = std::fflush(f_) == 0 && ::fsync(::fileno(f_)) == 0;
   const int err = errno;
   const bool closed = std::fclose(f_) == 0;

@@ -1,5 +1,7 @@
 #include "pneutune/io/json_fields.h"
 
+#include <sys/stat.h>
+
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -43,10 +45,34 @@ nlohmann::json ParseJson(const std::string& text, const std::string& source) {
     const auto pos = what.find("parse error");
     if (pos != std::string::npos) what = what.substr(pos);
     throw InputError(source + ":" + LineColumn(text, e.byte) + ": invalid JSON: " + what);
+  } catch (const nlohmann::json::out_of_range& e) {
+    // A number too large for a double ("1e400") is out_of_range, not parse_error, and carries no
+    // position: locate the literal nlohmann quotes ("... parsing '1e400'") in the text.
+    const std::string what = e.what();
+    const auto q1 = what.find('\'');
+    const auto q2 = q1 == std::string::npos ? q1 : what.find('\'', q1 + 1);
+    std::string where = "1:1";
+    if (q2 != std::string::npos) {
+      const auto at = text.find(what.substr(q1 + 1, q2 - q1 - 1));
+      if (at != std::string::npos) where = LineColumn(text, at + 1);
+    }
+    const auto pos = what.find("number overflow");
+    throw InputError(source + ":" + where + ": invalid JSON: " + (pos == std::string::npos ? what : what.substr(pos)) +
+                     " (expected a finite number)");
   }
 }
 
-nlohmann::json ReadJsonFile(const std::string& path) { return ParseJson(ReadFile(path), path); }
+nlohmann::json ReadJsonFile(const std::string& path) {
+  // Parameter files are a few kB: refuse a huge (or sparse) file from its size instead of
+  // reading gigabytes into memory before the parser says it is not JSON.
+  constexpr long long kMaxJsonBytes = 64LL << 20;
+  struct stat st {};
+  if (::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode) && st.st_size > kMaxJsonBytes) {
+    throw InputError(path + ": file too large to be a JSON parameter file (" + std::to_string(st.st_size) +
+                     " bytes, the limit is 64 MiB)");
+  }
+  return ParseJson(ReadFile(path), path);
+}
 
 JsonObjectReader::JsonObjectReader(const nlohmann::json& j, std::string source, std::string where)
     : j_(j), source_(std::move(source)), where_(std::move(where)) {

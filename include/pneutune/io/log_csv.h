@@ -2,6 +2,7 @@
 // Step logs from the DSP (SPEC §5): CSV with a header row, one row per sample.
 // Required columns t [s], u [V], y [m]; optional r [m], p [Pa]; other columns ignored.
 
+#include <cstddef>
 #include <map>
 #include <string>
 #include <vector>
@@ -27,8 +28,16 @@ struct LogData {
   std::size_t size() const { return t.size(); }
 };
 
-/// Reads a log. Throws InputError "file:line:column: ..." for a missing column, a field that is
-/// not a finite number, time not strictly increasing, or fewer than `min_rows` rows.
+/// Largest file ReadLogCsv accepts [bytes] (1 GiB ≈ 30 M rows of t,u,y): anything bigger is
+/// refused from its size alone, before any of it is read.
+inline constexpr std::size_t kMaxLogBytes = std::size_t{1} << 30;
+
+/// Reads a log. Tolerates CRLF line ends, a UTF-8 BOM, spaces around fields, quoted fields and
+/// trailing empty lines. Throws InputError "file:line:column: ..." (1-based, column in bytes) for
+/// an empty or binary file, a missing header or column, a duplicated column that the mapping
+/// uses, a field that is not a finite number, a row with the wrong number of fields, time not
+/// strictly increasing, a ';' or tab separator, or fewer than `min_rows` rows; and "file: ..."
+/// for a file larger than kMaxLogBytes.
 LogData ReadLogCsv(const std::string& path, const ColumnMap& columns = {}, std::size_t min_rows = 3);
 
 }  // namespace pneutune

@@ -2,9 +2,8 @@
 // Plant parameter files (SPEC §5): {"stage": {...}, "valve": {...}, "friction": {...}} in SI
 // units, keys exactly as in SPEC §1; a fitted file adds a "fit" section (kept verbatim).
 
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "pneutune/model/plant_params.h"
 

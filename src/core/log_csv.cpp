@@ -1,0 +1,430 @@
+#include "pneutune/io/log_csv.h"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cctype>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <memory>
+#include <string_view>
+
+#include "pneutune/io/error.h"
+
+namespace pneutune {
+
+namespace {
+
+constexpr std::array<const char*, 5> kLogical = {"t", "u", "y", "r", "p"};
+constexpr std::size_t kRequired = 3;  // t, u, y
+
+bool IsSpace(char c) { return c == ' ' || c == '\t'; }
+
+std::string_view Trim(std::string_view s) {
+  while (!s.empty() && (IsSpace(s.front()) || s.front() == '\r')) s.remove_prefix(1);
+  while (!s.empty() && (IsSpace(s.back()) || s.back() == '\r')) s.remove_suffix(1);
+  return s;
+}
+
+// A field for a message: trimmed, at most 40 characters, in single quotes.
+std::string Quote(std::string_view s) {
+  s = Trim(s);
+  std::string out(s.substr(0, 40));
+  if (s.size() > 40) out += "...";
+  return "'" + out + "'";
+}
+
+// The whole file in memory, read in one go.
+struct Buffer {
+  std::unique_ptr<char[]> data;
+  std::size_t size = 0;
+};
+
+Buffer ReadAll(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) {
+    throw InputError(path + ": is a directory, expected a CSV log file");
+  }
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) throw InputError(path + ": cannot open: " + std::strerror(errno));
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  if (::fstat(fd, &st) != 0) throw InputError(path + ": cannot stat: " + std::strerror(errno));
+  const auto too_large = [&](std::size_t bytes) {
+    return InputError(path + ": file too large to be a log (" + std::to_string(bytes) +
+                      " bytes, the limit is 1 GiB = " + std::to_string(kMaxLogBytes) + " bytes)");
+  };
+  Buffer b;
+  if (S_ISREG(st.st_mode)) {
+    // Refuse from the size alone: a 2 GB (possibly sparse) file is never read or allocated.
+    const auto size = static_cast<std::size_t>(st.st_size);
+    if (size > kMaxLogBytes) throw too_large(size);
+    b.data = std::make_unique_for_overwrite<char[]>(size + 1);
+    while (b.size < size) {
+      const ssize_t got = ::read(fd, b.data.get() + b.size, size - b.size);
+      if (got < 0 && errno == EINTR) continue;
+      if (got < 0) throw InputError(path + ": read failed: " + std::strerror(errno));
+      if (got == 0) break;  // the file shrank while we read it
+      b.size += static_cast<std::size_t>(got);
+    }
+    return b;
+  }
+  // A pipe or device: read in chunks up to the limit.
+  std::size_t cap = 1 << 20;
+  b.data = std::make_unique_for_overwrite<char[]>(cap);
+  for (;;) {
+    if (b.size == cap) {
+      if (cap > kMaxLogBytes) throw too_large(b.size);
+      auto bigger = std::make_unique_for_overwrite<char[]>(cap * 2);
+      std::memcpy(bigger.get(), b.data.get(), b.size);
+      b.data = std::move(bigger);
+      cap *= 2;
+    }
+    const ssize_t got = ::read(fd, b.data.get() + b.size, cap - b.size);
+    if (got < 0 && errno == EINTR) continue;
+    if (got < 0) throw InputError(path + ": read failed: " + std::strerror(errno));
+    if (got == 0) break;
+    b.size += static_cast<std::size_t>(got);
+  }
+  if (b.size > kMaxLogBytes) throw too_large(b.size);
+  return b;
+}
+
+// End of the field that starts at f (the ',' after it, or e). A field whose first non-blank
+// character is '"' runs to the matching quote ("" inside is an escaped quote). nullptr if the
+// quote is never closed on this line.
+const char* FieldEnd(const char* f, const char* e) {
+  const char* q = f;
+  while (q < e && IsSpace(*q)) ++q;
+  if (q < e && *q == '"') {
+    ++q;
+    for (;;) {
+      q = static_cast<const char*>(std::memchr(q, '"', static_cast<std::size_t>(e - q)));
+      if (!q) return nullptr;
+      if (q + 1 < e && q[1] == '"') {
+        q += 2;
+        continue;
+      }
+      ++q;
+      break;
+    }
+  }
+  while (q < e && *q != ',') ++q;
+  return q;
+}
+
+// A header name: trimmed, quotes removed, "" unescaped.
+std::string Unquote(std::string_view s) {
+  s = Trim(s);
+  if (s.size() >= 2 && s.front() == '"' && s.back() == '"') {
+    s = s.substr(1, s.size() - 2);
+    std::string out;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      out += s[i];
+      if (s[i] == '"' && i + 1 < s.size() && s[i + 1] == '"') ++i;
+    }
+    return out;
+  }
+  return std::string(s);
+}
+
+enum class NumberStatus { kOk, kEmpty, kNotANumber, kNotFinite };
+
+// Parses [b, e) as a double: blanks around it and one pair of quotes are allowed, a leading '+'
+// too; the whole field must be consumed.
+NumberStatus ParseNumber(const char* b, const char* e, double& x) {
+  while (b < e && IsSpace(*b)) ++b;
+  while (e > b && IsSpace(e[-1])) --e;
+  if (e - b >= 2 && *b == '"' && e[-1] == '"') {
+    ++b;
+    --e;
+    while (b < e && IsSpace(*b)) ++b;
+    while (e > b && IsSpace(e[-1])) --e;
+  }
+  if (b == e) return NumberStatus::kEmpty;
+  if (*b == '+' && e - b > 1 && b[1] != '-' && b[1] != '+') ++b;
+  const auto r = std::from_chars(b, e, x);
+  if (r.ptr != e) return NumberStatus::kNotANumber;
+  if (r.ec == std::errc::result_out_of_range) {
+    // from_chars reports underflow the same way as overflow; only overflow is an error.
+    std::string s(b, e);
+    x = std::strtod(s.c_str(), nullptr);
+    return std::isfinite(x) ? NumberStatus::kOk : NumberStatus::kNotFinite;
+  }
+  if (r.ec != std::errc()) return NumberStatus::kNotANumber;
+  return std::isfinite(x) ? NumberStatus::kOk : NumberStatus::kNotFinite;
+}
+
+std::string Position(const std::string& path, std::size_t line, std::size_t col) {
+  return path + ":" + std::to_string(line) + ":" + std::to_string(col) + ": ";
+}
+
+}  // namespace
+
+std::string ColumnMap::NameOf(const std::string& logical) const {
+  const auto it = names.find(logical);
+  return it == names.end() ? logical : it->second;
+}
+
+ColumnMap ColumnMap::Parse(const std::string& spec) {
+  ColumnMap map;
+  const std::string_view all = Trim(spec);
+  if (all.empty()) return map;
+  const auto fail = [&](const std::string& what) {
+    throw InputError("--columns '" + spec + "': " + what +
+                     " (expected logical=header pairs separated by ',', e.g. t=t_s,u=vir_V,y=qm_m; logical "
+                     "names are t, u, y, r, p)");
+  };
+  if (all.find(';') != std::string_view::npos && all.find(',') == std::string_view::npos &&
+      all.find('=') != all.rfind('=')) {
+    fail("pairs are separated by ',', not ';'");
+  }
+  std::size_t start = 0;
+  while (start <= all.size()) {
+    const std::size_t comma = std::min(all.find(',', start), all.size());
+    const std::string_view item = Trim(all.substr(start, comma - start));
+    const std::size_t eq = item.find('=');
+    if (eq == std::string_view::npos) fail("'" + std::string(item) + "' has no '='");
+    const std::string logical(Trim(item.substr(0, eq)));
+    const std::string header = Unquote(item.substr(eq + 1));
+    if (std::find(kLogical.begin(), kLogical.end(), logical) == kLogical.end()) {
+      fail("unknown logical column '" + logical + "'");
+    }
+    if (header.empty()) fail("no header name for '" + logical + "'");
+    if (map.names.count(logical)) fail("'" + logical + "' is mapped twice");
+    for (const auto& [other, name] : map.names) {
+      if (name == header)
+        fail("header column '" + header + "' is mapped to both " + other + " and " + logical);
+    }
+    map.names[logical] = header;
+    start = comma + 1;
+  }
+  return map;
+}
+
+LogData ReadLogCsv(const std::string& path, const ColumnMap& columns, std::size_t min_rows) {
+  const Buffer buf = ReadAll(path);
+  const char* begin = buf.data.get();
+  const char* const end = begin + buf.size;
+
+  if (const void* nul = std::memchr(begin, '\0', buf.size)) {
+    const char* at = static_cast<const char*>(nul);
+    const std::size_t line = 1 + static_cast<std::size_t>(std::count(begin, at, '\n'));
+    const char* line_start = at;
+    while (line_start > begin && line_start[-1] != '\n') --line_start;
+    throw InputError(Position(path, line, static_cast<std::size_t>(at - line_start) + 1) +
+                     "NUL byte: this looks like a binary file, expected a CSV text log");
+  }
+  if (buf.size >= 3 && std::memcmp(begin, "\xEF\xBB\xBF", 3) == 0) begin += 3;  // UTF-8 BOM
+  if (std::string_view(begin, static_cast<std::size_t>(end - begin)).find_first_not_of(" \t\r\n") ==
+      std::string_view::npos) {
+    throw InputError(Position(path, 1, 1) + "empty file, expected a header row naming the columns t,u,y");
+  }
+
+  // ---- header (line 1)
+  const char* nl = static_cast<const char*>(std::memchr(begin, '\n', static_cast<std::size_t>(end - begin)));
+  const char* header_end = nl ? nl : end;
+  if (header_end > begin && header_end[-1] == '\r') --header_end;
+  const std::string_view header_line(begin, static_cast<std::size_t>(header_end - begin));
+  if (const auto cr = header_line.find('\r'); cr != std::string_view::npos) {
+    throw InputError(Position(path, 1, cr + 1) +
+                     "line ends look like CR only (old Mac format), expected LF or CRLF");
+  }
+  if (Trim(header_line).empty())
+    throw InputError(Position(path, 1, 1) + "line 1 is empty, expected a header row");
+  {
+    const auto commas = std::count(header_line.begin(), header_line.end(), ',');
+    const auto semis = std::count(header_line.begin(), header_line.end(), ';');
+    const auto tabs = std::count(header_line.begin(), header_line.end(), '\t');
+    if (commas == 0 && semis > 0) {
+      throw InputError(Position(path, 1, header_line.find(';') + 1) +
+                       "separator looks like ';', expected ','");
+    }
+    if (commas == 0 && tabs > 0 && Trim(header_line).find('\t') != std::string_view::npos) {
+      throw InputError(Position(path, 1, header_line.find('\t') + 1) +
+                       "separator looks like a tab, expected ','");
+    }
+  }
+  std::vector<std::string> header;
+  std::vector<std::size_t> header_col;  // 1-based column of each header field
+  for (const char* f = begin;;) {
+    const char* fe = FieldEnd(f, header_end);
+    if (!fe)
+      throw InputError(Position(path, 1, static_cast<std::size_t>(f - begin) + 1) + "unterminated quote");
+    header.push_back(Unquote(std::string_view(f, static_cast<std::size_t>(fe - f))));
+    header_col.push_back(static_cast<std::size_t>(f - begin) + 1);
+    if (fe == header_end) break;
+    f = fe + 1;
+  }
+  const auto header_list = [&] {
+    std::string s;
+    for (const auto& h : header) s += (s.empty() ? "" : ", ") + ("'" + h + "'");
+    return s;
+  };
+  {
+    bool all_numbers = true;
+    double x;
+    for (const auto& h : header)
+      all_numbers = all_numbers && ParseNumber(h.data(), h.data() + h.size(), x) == NumberStatus::kOk;
+    if (all_numbers) {
+      throw InputError(Position(path, 1, 1) + "missing header row: line 1 holds numbers (" + header_list() +
+                       "), expected column names such as t,u,y");
+    }
+  }
+
+  // ---- which header field feeds which logical column
+  LogData log;
+  log.path = path;
+  std::array<std::vector<double>*, 5> out = {&log.t, &log.u, &log.y, &log.r, &log.p};
+  const std::size_t width = header.size();
+  std::vector<int> slot(width, -1);
+  std::size_t t_field = 0;
+  for (std::size_t l = 0; l < kLogical.size(); ++l) {
+    const std::string logical = kLogical[l];
+    const std::string name = columns.NameOf(logical);
+    const bool mapped = columns.names.count(logical) > 0;
+    std::vector<std::size_t> found;
+    for (std::size_t i = 0; i < width; ++i) {
+      if (header[i] == name) found.push_back(i);
+    }
+    if (found.size() > 1) {
+      throw InputError(Position(path, 1, header_col[found[1]]) + "duplicated column '" + name + "' (fields " +
+                       std::to_string(found[0] + 1) + " and " + std::to_string(found[1] + 1) +
+                       "), which one is " + logical + "?");
+    }
+    if (found.empty()) {
+      if (l >= kRequired && !mapped) continue;
+      std::string hint;
+      for (const auto& h : header) {
+        if (h.size() == name.size() &&
+            std::equal(h.begin(), h.end(), name.begin(),
+                       [](unsigned char a, unsigned char b) { return std::tolower(a) == std::tolower(b); })) {
+          hint = "; did you mean '" + h + "'? (names are case-sensitive; or use --columns " + logical + "=" +
+                 h + ")";
+        }
+      }
+      if (hint.empty() && !mapped) hint = "; map another name with --columns " + logical + "=NAME";
+      throw InputError(Position(path, 1, 1) +
+                       (mapped ? "missing column '" + name + "' (mapped to " + logical + ")"
+                               : "missing required column '" + logical + "'") +
+                       " (header has: " + header_list() + ")" + hint);
+    }
+    slot[found[0]] = static_cast<int>(l);
+    if (l == 0) t_field = found[0];
+  }
+  // Columns that are absent stay empty vectors.
+  std::array<bool, 5> present{};
+  for (const int s : slot) {
+    if (s >= 0) present[static_cast<std::size_t>(s)] = true;
+  }
+
+  // ---- data rows
+  const char* p = nl ? nl + 1 : end;
+  {
+    const auto rows = static_cast<std::size_t>(std::count(p, end, '\n')) + 1;
+    for (std::size_t l = 0; l < out.size(); ++l) {
+      if (present[l]) out[l]->reserve(rows);
+    }
+  }
+  std::size_t line = 2;
+  std::size_t blank_line = 0;  // first empty line seen (only trailing ones are allowed)
+  std::size_t prev_line = 0;
+  std::string_view t_text, prev_t_text;  // the time fields as written, for messages
+  for (; p < end; ++line) {
+    const char* lnl = static_cast<const char*>(std::memchr(p, '\n', static_cast<std::size_t>(end - p)));
+    const char* next = lnl ? lnl + 1 : end;
+    const char* e = lnl ? lnl : end;
+    if (e > p && e[-1] == '\r') --e;
+    const char* q = p;
+    while (q < e && IsSpace(*q)) ++q;
+    if (q == e) {
+      if (!blank_line) blank_line = line;
+      p = next;
+      continue;
+    }
+    if (blank_line) {
+      throw InputError(Position(path, blank_line, 1) + "empty line inside the data, expected " +
+                       std::to_string(width) + " fields");
+    }
+    std::size_t i = 0;
+    std::size_t t_col = 1;
+    for (const char* f = p;; ++i) {
+      const char* fe = FieldEnd(f, e);
+      const std::size_t col = static_cast<std::size_t>(f - p) + 1;
+      if (!fe) throw InputError(Position(path, line, col) + "unterminated quote");
+      if (i >= width) {
+        throw InputError(Position(path, line, col) + "too many fields: the header has " +
+                         std::to_string(width) + " (" + header_list() + ")");
+      }
+      if (const int s = slot[i]; s >= 0) {
+        double x;
+        switch (ParseNumber(f, fe, x)) {
+          case NumberStatus::kOk:
+            break;
+          case NumberStatus::kEmpty:
+            throw InputError(Position(path, line, col) + "column '" + header[i] +
+                             "': expected a number, got an empty field");
+          case NumberStatus::kNotANumber:
+            throw InputError(Position(path, line, col) + "column '" + header[i] +
+                             "': expected a number, got " +
+                             Quote(std::string_view(f, static_cast<std::size_t>(fe - f))));
+          case NumberStatus::kNotFinite:
+            throw InputError(Position(path, line, col) + "column '" + header[i] +
+                             "': expected a finite number, got " +
+                             Quote(std::string_view(f, static_cast<std::size_t>(fe - f))));
+        }
+        out[static_cast<std::size_t>(s)]->push_back(x);
+        if (i == t_field) {
+          t_col = col;
+          t_text = Trim(std::string_view(f, static_cast<std::size_t>(fe - f)));
+        }
+      }
+      if (fe == e) break;
+      f = fe + 1;
+    }
+    if (i + 1 < width) {
+      throw InputError(Position(path, line, static_cast<std::size_t>(e - p) + 1) + "too few fields: got " +
+                       std::to_string(i + 1) + ", the header has " + std::to_string(width) + " (" +
+                       header_list() + ")");
+    }
+    const std::size_t n = log.t.size();
+    if (n >= 2 && !(log.t[n - 1] > log.t[n - 2])) {
+      throw InputError(Position(path, line, t_col) +
+                       "time not strictly increasing: t = " + std::string(t_text) +
+                       " after t = " + std::string(prev_t_text) + " on line " + std::to_string(prev_line));
+    }
+    prev_line = line;
+    prev_t_text = t_text;
+    p = next;
+  }
+
+  const std::size_t n = log.t.size();
+  if (n < min_rows) {
+    throw InputError(Position(path, prev_line ? prev_line : 1, 1) + "expected at least " +
+                     std::to_string(min_rows) + " data rows, got " + std::to_string(n) +
+                     " (the data ends here)");
+  }
+
+  // ---- sampling: median interval and whether any interval departs from it by more than 1 %
+  if (n >= 2) {
+    std::vector<double> dt(n - 1);
+    for (std::size_t k = 0; k + 1 < n; ++k) dt[k] = log.t[k + 1] - log.t[k];
+    const auto mid = dt.begin() + static_cast<std::ptrdiff_t>(dt.size() / 2);
+    std::nth_element(dt.begin(), mid, dt.end());
+    log.median_dt = *mid;
+    const double tol = 0.01 * log.median_dt;
+    for (std::size_t k = 0; k + 1 < n && !log.irregular; ++k) {
+      log.irregular = std::abs(log.t[k + 1] - log.t[k] - log.median_dt) > tol;
+    }
+  }
+  return log;
+}
+
+}  // namespace pneutune
