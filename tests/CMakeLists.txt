@@ -36,3 +36,9 @@ foreach(_script ${_cli})
                    -DTUNE=$<TARGET_FILE:pneutune-tune> -DSRC=${PROJECT_SOURCE_DIR}
                    -DWORK=${CMAKE_CURRENT_BINARY_DIR}/cli_${_name} -P ${_script})
 endforeach()
+
+# libFuzzer harnesses (clang only): cmake -DCMAKE_CXX_COMPILER=clang++ -DPNEUTUNE_FUZZ=ON
+option(PNEUTUNE_FUZZ "Build libFuzzer harnesses (needs clang)" OFF)
+if(PNEUTUNE_FUZZ)
+  add_subdirectory(fuzz)
+endif()
