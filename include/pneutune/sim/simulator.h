@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <span>
 #include <string>
+#include <utility>
 
 #include "pneutune/model/plant.h"
 #include "pneutune/sim/integrator.h"
@@ -15,7 +16,8 @@ namespace pneutune {
 /// Numerical options of the simulator.
 struct SimOptions {
   /// Longest internal step [s]. A sample interval longer than this is split into equal
-  /// sub-steps (u held). 0.1 ms keeps the scheme's error below 10 nm on Table 2 steps.
+  /// sub-steps (u held). At 0.1 ms the scheme errs by 7 nm over a 3 s ±1 V Table 2 run and by
+  /// 29 nm at 5 V (second order: ×4 per doubling of the step; stable at 1 ms and top speed).
   double max_step = 1e-4;
   /// |v| above which a run counts as diverged [m/s] (a 5 V stage tops out near 1 m/s).
   double v_limit = 100.0;
@@ -39,14 +41,23 @@ class Simulator {
   const Plant<T>& plant() const { return plant_; }
   const SimOptions& options() const { return options_; }
 
+  /// Relative difference of sub-step lengths under which the cached step constants are reused.
+  /// Stamps t_k = k·dt give intervals that differ from dt by a few ulp of t (1e-12 relative at
+  /// 3 s, 3e-10 at 100 s); recomputing the exponentials for each would double the cost. The step
+  /// then spans the cached length, a clock error below 1e-9 (1 ns per second of log).
+  static constexpr double kReuseTolerance = 1e-9;
+
   /// Advances x over dt [s] with u [V] held, in ceil(dt/max_step) equal sub-steps. `cache`
-  /// keeps the step constants between calls with the same sub-step length. Returns false if
-  /// the state became non-finite or left the divergence limits.
+  /// keeps the step constants between calls with the same sub-step length (within
+  /// kReuseTolerance). Returns false if
+  /// the state became non-finite or left the divergence limits. dt = 0 leaves x unchanged;
+  /// a negative or non-finite dt returns false without touching x.
   bool Advance(PlantState<T>& x, const T& u, double dt, StepCoefficients<T>& cache) const {
+    if (!(dt > 0.0) || !std::isfinite(dt)) return dt == 0.0 && Healthy(x);
     std::size_t n = 1;
     if (dt > options_.max_step) n = static_cast<std::size_t>(std::ceil(dt / options_.max_step - 1e-9));
     const double h = dt / static_cast<double>(n);
-    if (cache.dt != h) cache = MakeStepCoefficients(plant_, h);
+    if (!(std::abs(cache.dt - h) <= kReuseTolerance * h)) cache = MakeStepCoefficients(plant_, h);
     for (std::size_t i = 0; i < n; ++i) x = ExponentialMidpointStep(plant_, x, u, cache);
     return Healthy(x);
   }
@@ -58,30 +69,48 @@ class Simulator {
 
   bool Healthy(const PlantState<T>& x) const {
     const double y = ValueOf(x.y), v = ValueOf(x.v), p = ValueOf(x.p), z = ValueOf(x.z), hh = ValueOf(x.h);
-    return std::isfinite(y) && std::isfinite(v) && std::isfinite(p) && std::isfinite(z) && std::isfinite(hh) &&
-           std::abs(v) <= options_.v_limit && std::abs(y) <= options_.y_limit;
+    return std::isfinite(y) && std::isfinite(v) && std::isfinite(p) && std::isfinite(z) &&
+           std::isfinite(hh) && std::abs(v) <= options_.v_limit && std::abs(y) <= options_.y_limit;
   }
 
   /// Open-loop replay under the log's sample convention (SPEC §5): the state reported at
   /// sample k depends on u_0 … u_{k−1}; u_k acts on [t_k, t_{k+1}); the last u is unused.
-  /// `observe(k, state)` is called for every k = 0 … n−1. Stops at the first bad state.
+  /// `observe(k, state)` is called for every k = 0 … n−1. Stops at the first bad state, or at
+  /// bad input: t not strictly increasing (sample = the later stamp), a non-finite u (sample =
+  /// its row), or t and u of different lengths (sample 0, nothing observed). Never throws.
   template <typename Observer>
   SimStatus Replay(PlantState<T> x, std::span<const double> t, std::span<const double> u,
                    Observer&& observe) const {
     SimStatus status;
     StepCoefficients<T> cache;
     const std::size_t n = t.size();
+    auto fail = [&status](std::size_t sample, double time, std::string message) {
+      status.ok = false;
+      status.sample = sample;
+      status.t = time;
+      status.message = std::move(message);
+      return status;
+    };
+    if (u.size() != n) {
+      return fail(0, n > 0 ? t[0] : 0.0,
+                  "t and u differ in length (" + std::to_string(n) + " vs " + std::to_string(u.size()) + ")");
+    }
     for (std::size_t k = 0; k < n; ++k) {
       observe(k, x);
       if (k + 1 == n) break;
-      if (!Advance(x, T(u[k]), t[k + 1] - t[k], cache)) {
-        status.ok = false;
-        status.sample = k + 1;
-        status.t = t[k + 1];
-        status.message = "simulation diverged at t = " + std::to_string(t[k + 1]) +
-                         " s (y = " + std::to_string(ValueOf(x.y)) + " m, v = " + std::to_string(ValueOf(x.v)) +
-                         " m/s, p = " + std::to_string(ValueOf(x.p)) + " Pa)";
-        return status;
+      const double dt = t[k + 1] - t[k];
+      if (!(dt > 0.0) || !std::isfinite(dt)) {
+        return fail(k + 1, t[k + 1],
+                    "time stamps must increase: t[" + std::to_string(k + 1) +
+                        "] = " + std::to_string(t[k + 1]) + " s after t[" + std::to_string(k) +
+                        "] = " + std::to_string(t[k]) + " s");
+      }
+      if (!std::isfinite(u[k])) return fail(k, t[k], "u is not finite at sample " + std::to_string(k));
+      if (!Advance(x, T(u[k]), dt, cache)) {
+        return fail(k + 1, t[k + 1],
+                    "simulation diverged at t = " + std::to_string(t[k + 1]) + " s (y = " +
+                        std::to_string(ValueOf(x.y)) + " m, v = " + std::to_string(ValueOf(x.v)) +
+                        " m/s, p = " + std::to_string(ValueOf(x.p)) + " Pa)");
       }
     }
     return status;
