@@ -15,10 +15,12 @@
 #include "pneutune/model/plant.h"
 
 // GCC stops inlining Eigen's kernels into the Jet operators of a function this large once the
-// translation unit's inlining budget is spent (-O3 -DNDEBUG, Jet<double,14>: 815 ns per step
-// instead of 353 ns; at -O2 they land either way). Flattening the step makes the Jet speed
-// independent of what else the including file instantiates.
-#if defined(__GNUC__) || defined(__clang__)
+// translation unit's inlining budget is spent (Jet<double,14> replay, ns per step without →
+// with flattening: 815 → 353 at -O3 -DNDEBUG, 545 → 360 at -O2). Flattening the step makes the
+// Jet speed independent of what else the including file instantiates; it costs ~20 % more
+// compile time in optimised builds. Not at -O0 (pointless) nor under AddressSanitizer (where
+// flattening the instrumented Jet code takes GCC tens of minutes).
+#if (defined(__GNUC__) || defined(__clang__)) && defined(__OPTIMIZE__) && !defined(__SANITIZE_ADDRESS__)
 #define PNEUTUNE_FLATTEN [[gnu::flatten]]
 #else
 #define PNEUTUNE_FLATTEN
