@@ -1,9 +1,220 @@
+// `pneutune-identify fit`: output-error identification of friction and valve parameters from
+// logs (SPEC §5). A thin layer over pneutune::Fit: flags → FitOptions, files in, report out.
+
+#include <glog/logging.h>
+
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
 #include "commands.h"
+#include "pneutune/identify/fit.h"
+#include "pneutune/identify/fit_plot.h"
+#include "pneutune/io/atomic_file.h"
 #include "pneutune/io/error.h"
+#include "pneutune/io/json_fields.h"
+#include "pneutune/io/log_csv.h"
+#include "pneutune/io/params_json.h"
+#include "pneutune/io/sha256.h"
+#include "pneutune/version.h"
 
 namespace pneutune::app {
-void AddFitCommand(CLI::App& app) {
-  auto* cmd = app.add_subcommand("fit", "(not built yet)");
-  cmd->callback([] { throw InputError("fit: not implemented yet"); });
+namespace {
+
+/// Exit code when the fit ran but explains the data too poorly to be written out.
+constexpr int kFitFailedExit = 4;
+
+struct FitArgs {
+  std::string plant, out, columns, free, plot, loss = "none", initial_state = "rest", strategy = "staged",
+                                               report;
+  std::vector<std::string> logs, bounds, validate;
+  double segment = FitOptions{}.segment_length;
+  int decimate = 1;
+  double loss_scale = FitOptions{}.loss_scale;
+  double y_scale = FitOptions{}.y_scale;
+  double continuity_weight = FitOptions{}.continuity_weight;
+  double max_step = SimOptions{}.max_step;
+  double min_fit = FitOptions{}.min_fit_percent;
+  int max_iterations = FitOptions{}.max_iterations;
+  int threads = 0;
+  bool no_pole_swap = false, numeric_diff = false, quiet = false;
+};
+
+RobustLoss ParseLoss(const std::string& s) {
+  if (s == "none") return RobustLoss::kNone;
+  if (s == "huber") return RobustLoss::kHuber;
+  if (s == "cauchy") return RobustLoss::kCauchy;
+  throw InputError("--loss: expected none, huber or cauchy, got '" + s + "'");
 }
+
+FitOptions MakeOptions(const FitArgs& a) {
+  FitOptions o;
+  if (!a.free.empty()) o.free = ParseFreeList(a.free);
+  for (const auto& b : a.bounds) {
+    const auto [key, range] = ParseBound(b);
+    if (o.bounds.count(key)) throw InputError("--bound " + key + ": given twice");
+    o.bounds[key] = range;
+  }
+  o.segment_length = a.segment;
+  o.decimation = a.decimate;
+  o.loss = ParseLoss(a.loss);
+  o.loss_scale = a.loss_scale;
+  o.y_scale = a.y_scale;
+  o.continuity_weight = a.continuity_weight;
+  if (a.initial_state == "rest") {
+    o.initial_state = InitialState::kRest;
+  } else if (a.initial_state == "free") {
+    o.initial_state = InitialState::kFree;
+  } else {
+    throw InputError("--initial-state: expected rest or free, got '" + a.initial_state + "'");
+  }
+  if (a.strategy == "staged") {
+    o.strategy = FitStrategy::kStaged;
+  } else if (a.strategy == "direct") {
+    o.strategy = FitStrategy::kDirect;
+  } else {
+    throw InputError("--strategy: expected staged or direct, got '" + a.strategy + "'");
+  }
+  o.pole_swap_restart = !a.no_pole_swap;
+  o.max_iterations = a.max_iterations;
+  o.num_threads = a.threads > 0 ? a.threads : std::max(1u, std::thread::hardware_concurrency());
+  o.numeric_diff = a.numeric_diff;
+  o.sim.max_step = a.max_step;
+  o.min_fit_percent = a.min_fit;
+  o.progress = a.quiet ? nullptr : &std::cerr;
+  o.Validate();
+  return o;
+}
+
+void RunFit(const FitArgs& a) {
+  // Ceres logs through glog; its warnings (e.g. "Jacobian matrix is rank deficient" from the
+  // covariance) are reported by the fit itself in plain words.
+  FLAGS_minloglevel = google::GLOG_ERROR;
+  const FitOptions options = MakeOptions(a);
+  std::vector<std::string> inputs = a.logs;
+  inputs.push_back(a.plant);
+  inputs.insert(inputs.end(), a.validate.begin(), a.validate.end());
+  if (!a.out.empty()) RefuseOverwrite(a.out, inputs);
+  if (!a.report.empty()) RefuseOverwrite(a.report, inputs);
+
+  const PlantFile plant = ReadPlantFile(a.plant);
+  const ColumnMap columns = ColumnMap::Parse(a.columns);
+  std::vector<LogData> logs, held_out;
+  for (const auto& path : a.logs) logs.push_back(ReadLogCsv(path, columns));
+  for (const auto& path : a.validate) held_out.push_back(ReadLogCsv(path, columns));
+
+  FitResult r = Fit(logs, plant.params, options);
+  for (auto& l : r.logs) l.sha256 = Sha256File(l.path);
+  if (r.ok) {
+    for (const auto& v : held_out) {
+      LogFitStats s = ScoreLog(v, r.params, options);
+      s.sha256 = Sha256File(v.path);
+      r.validation.push_back(std::move(s));
+    }
+  }
+  if (!a.plot.empty()) {
+    std::vector<LogData> all = logs;
+    std::vector<LogFitStats> stats = r.logs;
+    all.insert(all.end(), held_out.begin(), held_out.end());
+    stats.insert(stats.end(), r.validation.begin(), r.validation.end());
+    const PlotOutcome plots = WriteFitPlots(a.plot, all, stats);
+    for (const auto& f : plots.files) r.warnings.push_back("plot: wrote " + f);
+    if (!plots.note.empty()) r.warnings.push_back("plot: " + plots.note);
+  }
+  const std::string report = FormatFitReport(r);
+  std::fputs(report.c_str(), stdout);
+  std::fflush(stdout);
+  if (!a.report.empty()) WriteFileAtomic(a.report, report);
+
+  if (!r.ok) {
+    std::fprintf(stderr, "pneutune-identify: fit failed: %s%s\n", r.message.c_str(),
+                 a.out.empty() ? "" : ("; " + a.out + " not written").c_str());
+    SetExitCode(kFitFailedExit);
+    return;
+  }
+  if (!a.out.empty()) {
+    nlohmann::json extra = plant.extra;
+    nlohmann::json fit = FitSectionJson(r, std::string("pneutune-identify ") + kVersion);
+    fit["initial_plant"] = {{"file", a.plant}, {"sha256", Sha256File(a.plant)}};
+    extra["fit"] = fit;
+    WritePlantFile(a.out, r.params, extra);
+    std::printf("fit: wrote %s\n", a.out.c_str());
+  }
+}
+
+}  // namespace
+
+void AddFitCommand(CLI::App& app) {
+  auto a = std::make_shared<FitArgs>();
+  auto* cmd = app.add_subcommand(
+      "fit",
+      "Output-error fit of friction and valve parameters to one or many logs (Ceres, automatic "
+      "differentiation through the simulator, multiple shooting)");
+  cmd->footer(
+      "Prints per-parameter estimates with standard errors and 95 % intervals, the correlation matrix, "
+      "parameters at a bound, the parameters these logs cannot determine, and per-log fit % "
+      "(100·(1 − ‖y − ŷ‖/‖y − mean y‖), ŷ the free-run replay from the fitted initial state). "
+      "Progress (cost, gradient norm, time per iteration) goes to stderr.\n"
+      "Exit codes: 0 fitted; 2 bad input (files, flags, unusable logs); 4 the fit ran but does not "
+      "explain a log (nothing written).\n"
+      "Example: pneutune-identify fit --plant data/plants/paper-table2.json --log a.csv --log b.csv "
+      "--out fit.json");
+  cmd->add_option("--plant", a->plant, "Initial plant file (JSON, SI units); its values start the fit")
+      ->required()
+      ->type_name("INIT.json");
+  cmd->add_option("--log", a->logs, "Log to fit (CSV: t [s], u [V], y [m]); repeat for several logs")
+      ->required()
+      ->type_name("LOG.csv");
+  cmd->add_option("--out", a->out, "Fitted plant file (JSON) with a \"fit\" section")->type_name("FIT.json");
+  cmd->add_option("--free", a->free,
+                  "Parameters to fit, comma-separated (default sigma0,sigma2,Fc,Fs,vs,T_air,K_air,u_bias). "
+                  "Fs is fitted as dF = Fs - Fc >= 0; a fixed Fs keeps dF (Fs follows Fc)")
+      ->type_name("k1,k2,...");
+  cmd->add_option("--bound", a->bounds,
+                  "Bounds of a free parameter in SI units, e.g. sigma2=100:300 (either side may be empty)")
+      ->type_name("KEY=LO:HI");
+  cmd->add_option("--columns", a->columns, "Header names of the logical columns, e.g. t=t_s,u=vir_V,y=qm_m")
+      ->type_name("MAP");
+  cmd->add_option("--validate", a->validate, "Held-out log scored with the fitted parameters (repeatable)")
+      ->type_name("LOG.csv");
+  cmd->add_option("--plot", a->plot,
+                  "Directory for plots (SVG via gnuplot) of measured vs fitted y and residuals")
+      ->type_name("DIR");
+  cmd->add_option("--report", a->report, "Also write the printed report to this file")->type_name("FILE");
+  cmd->add_option("--segment", a->segment, "Multiple-shooting segment length [s]; 0 = single shooting")
+      ->capture_default_str();
+  cmd->add_option("--decimate", a->decimate,
+                  "Use every k-th sample as a residual (every sample is simulated)")
+      ->capture_default_str();
+  cmd->add_option("--loss", a->loss, "Robust loss on each y residual: none, huber, cauchy")
+      ->capture_default_str();
+  cmd->add_option("--loss-scale", a->loss_scale, "Robust-loss threshold [m]")->capture_default_str();
+  cmd->add_option("--y-scale", a->y_scale, "Residual unit [m] (numerical scaling)")->capture_default_str();
+  cmd->add_option("--continuity-weight", a->continuity_weight,
+                  "Stiffness of the segment continuity residuals")
+      ->capture_default_str();
+  cmd->add_option("--initial-state", a->initial_state,
+                  "rest: each log starts at rest with the valve settled (y0 fitted); free: y, v, p, z fitted")
+      ->capture_default_str();
+  cmd->add_option("--strategy", a->strategy,
+                  "staged: valve+viscous, then Coulomb/Stribeck, then film; direct: everything at once")
+      ->capture_default_str();
+  cmd->add_flag("--no-pole-swap", a->no_pole_swap,
+                "Do not restart from the point with valve and mechanical poles swapped");
+  cmd->add_option("--max-iterations", a->max_iterations, "Ceres iterations per stage")->capture_default_str();
+  cmd->add_option("--threads", a->threads, "Threads for the residual evaluation (0 = all cores)")
+      ->capture_default_str();
+  cmd->add_option("--max-step", a->max_step, "Longest simulator sub-step [s]")->capture_default_str();
+  cmd->add_option("--min-fit", a->min_fit, "A log fitted worse than this [%] makes the fit fail")
+      ->capture_default_str();
+  cmd->add_flag("--numeric-diff", a->numeric_diff,
+                "Central numeric differences instead of Jets (slow; for comparison)");
+  cmd->add_flag("--quiet", a->quiet, "No per-iteration progress on stderr");
+  cmd->callback([a] { RunFit(*a); });
+}
+
 }  // namespace pneutune::app

@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   pneutune::app::AddReplayCommand(app);
   pneutune::app::AddFitCommand(app);
+  pneutune::app::AddDiffCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

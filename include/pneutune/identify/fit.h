@@ -1,0 +1,153 @@
+#pragma once
+// Output-error identification of the plant from one or many logs (Ceres, automatic
+// differentiation through the simulator).
+//
+// Method (see src/identify/fit.cpp for the reasoning):
+// - Multiple shooting. Each log is cut into segments of `segment_length`; every segment starts
+//   from its own state block and the end of one segment is tied to the start of the next by
+//   weighted continuity residuals. A replay of 3 s of logged u through a stage that integrates
+//   velocity drifts away from the log for small parameter errors; segments keep every
+//   trajectory near the data, so the cost is smooth in the parameters, and at convergence the
+//   continuity defects are ~1 % of the model error, i.e. the result is the output-error fit.
+// - Staged fitting: valve, viscous and Coulomb parameters first, then the presliding stiffness,
+//   then the Stribeck drop ΔF, then vs and n, then the film dynamics (only the stages whose
+//   parameters are free run).
+// - Pole-swap restart: with Table 2 the valve pole T_air and the mechanical pole (m+T)/σ2
+//   nearly coincide and swapping them fits almost as well; the first stage (and, unless that
+//   contest was clear, the last) is re-run from the mirrored point and the lower cost wins (the
+//   report says when the two are too close to tell).
+// - Covariance: ceres::Covariance (SPARSE_QR) for the free parameters, and the information matrix
+//   of the free parameters with the segment states eliminated, whose near-null directions name
+//   the parameters that these logs cannot determine.
+
+#include <iosfwd>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "pneutune/identify/free_parameters.h"
+#include "pneutune/identify/output_error_cost.h"
+#include "pneutune/io/log_csv.h"
+#include "pneutune/model/plant_params.h"
+#include "pneutune/sim/simulator.h"
+
+namespace pneutune {
+
+/// How the first segment of each log starts.
+enum class InitialState {
+  kRest,  ///< at rest, valve settled on u_0, bristles carrying the force; only y_0 is fitted
+  kFree,  ///< y, v, p, z fitted (h fixed at its steady value): for logs cut from a moving run
+};
+
+enum class FitStrategy { kStaged, kDirect };
+
+/// Everything that controls a fit. Validate() throws InputError naming the option.
+struct FitOptions {
+  std::vector<std::string> free = DefaultFreeKeys();  ///< canonical or user keys ("Fs" = "dF")
+  BoundMap bounds;                                    ///< physical bounds by key (NaN = default side)
+  double segment_length = 0.25;                       ///< multiple-shooting segment [s]; 0 = single shooting
+  int decimation = 1;  ///< y residual at every k-th sample (every sample is simulated)
+  RobustLoss loss = RobustLoss::kNone;
+  double loss_scale = 5e-6;        ///< robust-loss threshold [m]
+  double y_scale = 1e-6;           ///< residual unit [m] (numerical scaling only)
+  double continuity_weight = 1.0;  ///< continuity stiffness, × sqrt(residuals per segment)
+  InitialState initial_state = InitialState::kRest;
+  FitStrategy strategy = FitStrategy::kStaged;
+  bool pole_swap_restart = true;
+  int max_iterations = 100;  ///< per stage
+  double function_tolerance = 1e-10;
+  double gradient_tolerance = 1e-10;
+  double parameter_tolerance = 1e-9;
+  int num_threads = 1;
+  bool numeric_diff = false;      ///< central differences instead of Jets (benchmark comparison only)
+  double velocity_window = 2e-3;  ///< half-width of the local line fit for segment start velocities [s]
+  double min_fit_percent = 50.0;  ///< a log fitted worse than this makes the fit fail
+  double undetermined_rel_error =
+      0.5;  ///< standard error of θ above which a parameter counts as not determined
+  SimOptions sim;
+  std::ostream* progress = nullptr;  ///< per-iteration lines (cost, gradient norm, time)
+
+  void Validate() const;
+  /// Canonical free keys (validated).
+  std::vector<std::string> CanonicalFree() const;
+};
+
+/// One fitted parameter.
+struct ParameterEstimate {
+  std::string key;                        ///< canonical ("dF" for Fs − Fc)
+  double initial = 0.0;                   ///< starting value [SI]
+  double value = 0.0;                     ///< estimate [SI]
+  double std_error = 0.0;                 ///< NaN when not determined
+  double ci_lower = 0.0, ci_upper = 0.0;  ///< 95 % interval (log-parameterized: exp(θ ± 1.96 σθ))
+  std::string at_bound;                   ///< "", "lower" or "upper"
+  bool determined = true;
+  std::string note;  ///< why not determined
+};
+
+/// Score of one log under a parameter set.
+struct LogFitStats {
+  std::string path;
+  std::string sha256;  ///< filled by the caller (the CLI hashes the file)
+  std::size_t samples = 0;
+  double duration = 0.0;        ///< [s]
+  double fit_percent = 0.0;     ///< NRMSE fit of the free-run replay from the fitted initial state
+  double fit_percent_ms = 0.0;  ///< NRMSE fit of the multiple-shooting segments
+  double rms = 0.0;             ///< residual RMS of the free run [m]
+  double rms_ms = 0.0;          ///< residual RMS of the segments [m]
+  double max_defect_y = 0.0;    ///< largest y continuity defect between segments [m]
+  bool free_run_ok = true;
+  std::string message;
+  std::vector<double> y_free, y_ms;  ///< simulated y per sample (NaN after a divergence)
+};
+
+struct StageSummary {
+  std::string name;
+  std::vector<std::string> keys;
+  int iterations = 0;
+  double initial_cost = 0.0, final_cost = 0.0, seconds = 0.0;
+  std::string termination;
+};
+
+struct FitResult {
+  bool ok = false;
+  std::string message;  ///< why the fit failed (ok = false) or a one-line summary
+  PlantParams<double> initial, params;
+  std::vector<std::string> free;
+  std::vector<ParameterEstimate> estimates;
+  std::vector<std::vector<double>> correlation;  ///< over `free`
+  std::vector<std::string> undetermined;
+  bool covariance_ok = false;
+  std::string covariance_note;
+  double sigma_hat = 0.0;  ///< residual standard deviation estimated from the data [m]
+  std::vector<LogFitStats> logs;
+  std::vector<LogFitStats> validation;
+  std::vector<StageSummary> stages;
+  int iterations = 0;
+  double seconds = 0.0;
+  double cost = 0.0;  ///< final Ceres cost ½Σr² (residuals in y_scale units)
+  std::string termination;
+  bool pole_swap_tried = false, pole_swap_taken = false, pole_swap_ambiguous = false;
+  double pole_swap_cost = 0.0, primary_cost = 0.0;
+  std::vector<std::string> warnings;
+  FitOptions options;
+};
+
+/// Fits the free parameters of `init` to the logs. Throws InputError for invalid options or
+/// unusable logs (too short, u constant, y never moving: the message names the log). A fit that
+/// runs but does not explain the data returns ok = false with the reason in `message`.
+FitResult Fit(const std::vector<LogData>& logs, const PlantParams<double>& init, const FitOptions& options);
+
+/// Scores a held-out log under fixed parameters: the segment states (and the initial state) are
+/// fitted, the parameters are not. Throws InputError for an unusable log.
+LogFitStats ScoreLog(const LogData& log, const PlantParams<double>& params, const FitOptions& options);
+
+/// NRMSE fit [%]: 100·(1 − ‖y − ŷ‖/‖y − mean(y)‖). NaN if ŷ has a non-finite entry.
+double FitPercent(const std::vector<double>& y, const std::vector<double>& y_hat);
+
+/// The printed report (parameters, intervals, correlation, bounds, identifiability, logs).
+std::string FormatFitReport(const FitResult& r);
+
+/// The plant file's "fit" section (SPEC §5). `tool` names the program and version.
+nlohmann::json FitSectionJson(const FitResult& r, const std::string& tool);
+
+}  // namespace pneutune

@@ -1,0 +1,96 @@
+#pragma once
+// The tuning objective: a point of the decision space → gains → one closed-loop run per
+// scenario (in parallel on a thread pool) → the ITAE cost and the constraint values.
+//
+// Cost. Each scenario scores c_s = ITAE_s [m·s²], normalized to a 1 mm step by default
+// (c_s · 1 mm/|step_s|, so ±3 mm steps do not drown the ±1 mm ones); the cost is Σ_s c_s
+// ("sum", summed in scenario order so any thread count gives the same bits) or max_s c_s ("max").
+// Constraints, g <= 0 feasible, dimensionless:
+//   envelope     g = (#scenarios violating the PPC envelope or diverging)/N
+//                    + Σ_s max(0, −envelope_min_margin_s)/1 mm          (ppc-smc only)
+//   saturation   g = max_s time_in_saturation_s / max_saturation_s − 1
+//   chattering   g = max_s (chattering_V_s / duration) / max_chattering_V_per_s − 1
+// In penalty mode the optimizer adds penalty_weight·Σ max(0, g) with penalty_weight =
+// failure_cost (default 2e-3 m·s², the ITAE of a 1 mm error held for the 2 s after the step —
+// no control at all), so a violation always costs more than any feasible ITAE improvement.
+// A diverged run (or any non-finite metric) scores c_s = 10·failure_cost and counts as an
+// envelope violation: a finite penalty, never NaN.
+
+#include <cstddef>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "pneutune/control/gains.h"
+#include "pneutune/metrics/metrics.h"
+#include "pneutune/model/plant_params.h"
+#include "pneutune/sim/experiment.h"
+#include "pneutune/tune/decision_vars.h"
+#include "pneutune/tune/optimize.h"
+#include "pneutune/tune/scenarios.h"
+#include "pneutune/tune/thread_pool.h"
+
+namespace pneutune::tune {
+
+enum class Aggregate { kSum, kMax };
+
+struct ObjectiveOptions {
+  Aggregate aggregate = Aggregate::kSum;
+  bool normalize_by_step = true;  ///< scale each ITAE to a 1 mm step
+  double max_saturation_s = 0.1;  ///< per-run limit on the time the demand is clipped [s]; <= 0 = off
+  double max_chattering_V_per_s = 1000.0;  ///< limit on Σ|Δu| per second of run [V/s]; <= 0 = off
+  bool envelope_constraint = true;         ///< ppc-smc: the envelope must hold in every scenario
+  double failure_cost = 2e-3;              ///< [m·s²] see above
+  void Validate() const;
+};
+
+/// Runs one scenario: metrics of the closed loop with `spec` (thread-safe, non-throwing).
+using ScenarioRunner = std::function<Metrics(const ControllerSpec& spec, const Scenario& s)>;
+
+/// The production runner: RunClosedLoop on set.plants[s.plant] with the controller's copy on
+/// `model`, the experiment `base` with step = s.step and seed = s.noise_seed.
+ScenarioRunner ClosedLoopRunner(const ScenarioSet& set, const PlantParams<double>& model,
+                                const Experiment& base);
+
+/// Names of the constraints, in order: "envelope", "saturation", "chattering".
+std::vector<std::string> ConstraintNames();
+
+class ClosedLoopObjective {
+ public:
+  /// `base` holds the non-free gains and settings; `pool` may be null (serial). All references
+  /// must outlive the objective.
+  ClosedLoopObjective(const DecisionSpace& space, const ControllerSpec& base, const ScenarioSet& set,
+                      ScenarioRunner runner, const ObjectiveOptions& options, double run_duration_s,
+                      ThreadPool* pool);
+
+  struct Detail {
+    ControllerSpec spec;
+    std::vector<Metrics> metrics;  ///< per scenario
+    std::vector<double> costs;     ///< c_s per scenario
+    Evaluation eval;
+  };
+
+  /// Cost and constraints at the unit-box point u.
+  Evaluation operator()(const std::vector<double>& u) const { return EvaluateSpec(SpecAt(u)).eval; }
+  /// Everything about one point (for the report of the best one).
+  Detail Evaluate(const std::vector<double>& u) const { return EvaluateSpec(SpecAt(u)); }
+  /// Everything about a given gain set (e.g. the start gains).
+  Detail EvaluateSpec(const ControllerSpec& spec) const;
+
+  ControllerSpec SpecAt(const std::vector<double>& u) const;
+  std::size_t num_constraints() const { return 3; }
+  const ObjectiveOptions& options() const { return options_; }
+  /// The penalty weight to give the optimizer (failure_cost).
+  double penalty_weight() const { return options_.failure_cost; }
+
+ private:
+  const DecisionSpace& space_;
+  ControllerSpec base_;
+  const ScenarioSet& set_;
+  ScenarioRunner runner_;
+  ObjectiveOptions options_;
+  double duration_;
+  ThreadPool* pool_;
+};
+
+}  // namespace pneutune::tune

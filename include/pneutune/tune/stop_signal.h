@@ -1,0 +1,24 @@
+#pragma once
+// Cooperative stop for long tuning runs: SIGINT/SIGTERM set a flag that the optimizer checks
+// before every objective evaluation (then nlopt_force_stop), so the best-so-far is written and
+// the process exits cleanly instead of dying mid-file.
+
+namespace pneutune::tune {
+
+/// Installs handlers for SIGINT and SIGTERM that only set the stop flag. A second signal of
+/// the same kind gets the default action (the handler is installed with SA_RESETHAND), so a
+/// stuck run can still be killed with a second Ctrl-C.
+void InstallStopSignalHandlers();
+/// Restores the default actions.
+void RemoveStopSignalHandlers();
+
+/// True once a stop was requested (by a signal or by RequestStop).
+bool StopRequested();
+/// The signal number that requested the stop, or 0 (RequestStop gives -1).
+int StopSignal();
+/// Requests a stop from code (tests, a GUI...).
+void RequestStop();
+/// Clears the flag (before a new run).
+void ClearStop();
+
+}  // namespace pneutune::tune

@@ -1,0 +1,76 @@
+#pragma once
+// The tuner: decision space + scenarios + closed-loop objective + two-stage NLopt run, for any of
+// the three controllers (so PPC-SMC, PI-D and PDD2 are tuned alike and compared fairly), with
+// checkpoint/resume and the "tuning" section of the gains file (SPEC §5).
+
+#include <cstddef>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "pneutune/control/gains.h"
+#include "pneutune/model/plant_params.h"
+#include "pneutune/sim/experiment.h"
+#include "pneutune/tune/closed_loop_objective.h"
+#include "pneutune/tune/decision_vars.h"
+#include "pneutune/tune/optimize.h"
+#include "pneutune/tune/scenarios.h"
+
+namespace pneutune::tune {
+
+/// Evaluation budgets of the presets (--budget): fast 900 + 300, default 1800 + 600, thorough
+/// 6000 + 2000 (global + local). With the default ±1/±3 mm scenarios on the default experiment a
+/// ppc-smc evaluation costs ~37 ms of CPU (4 runs of 30,001 samples), so fast ≈ 25 s and default
+/// ≈ 45 s of wall time on 2 idle cores; pi-d is similar, pdd2 ~40 % cheaper.
+struct Budget {
+  std::size_t global_evals = 0, local_evals = 0;
+};
+/// Throws InputError for an unknown name (expected fast, default, thorough).
+Budget BudgetPreset(const std::string& name);
+
+struct TuneOptions {
+  ControllerSpec base;       ///< start gains and the settings that are not tuned
+  DecisionOptions decision;  ///< --free/--fix/--bound (the step sizes are filled in from the scenarios)
+  ScenarioOptions scenarios;
+  Experiment experiment;  ///< the base experiment of every scenario (dt, duration, noise...)
+  ObjectiveOptions objective;
+  OptimizeOptions optimizer;          ///< algorithms, budgets, seed; progress callback
+  std::size_t threads = 0;            ///< scenario threads; 0 = all cores
+  std::string checkpoint_path;        ///< "" = no checkpoint
+  std::size_t checkpoint_every = 50;  ///< evaluations between checkpoint writes
+  bool resume = true;                 ///< resume from checkpoint_path if it exists and matches
+};
+
+struct TuneResult {
+  DecisionSpace space;
+  ScenarioSet scenarios;
+  ControllerSpec start, best;
+  ClosedLoopObjective::Detail start_detail, best_detail;
+  OptimizeResult optimization;
+  std::size_t threads = 1;
+  std::string fingerprint;
+};
+
+/// Tunes `options.base` on `plant` (simulated) with the controller's copy on `model`. `fit` is the
+/// plant file's fit section (for --robust fit). Throws InputError for invalid options (before any
+/// simulation) or a checkpoint of another problem. A stop request (SIGINT/SIGTERM) ends the run
+/// early with interrupted = true and the best-so-far.
+TuneResult Tune(const PlantParams<double>& plant, const PlantParams<double>& model,
+                const TuneOptions& options, const nlohmann::json& fit = nullptr,
+                const std::string& fit_source = "plant file");
+
+/// Where the inputs came from, for the tuning section.
+struct Provenance {
+  std::string plant_path, plant_sha256, model_path, model_sha256, init_path, tool_version, date;
+};
+
+/// The gains file's "tuning" section: objective, scenarios, algorithm, evaluations, seed, best and
+/// start cost, per-scenario metrics, decision variables, provenance.
+nlohmann::json TuningSection(const TuneResult& r, const TuneOptions& options, const Provenance& provenance);
+
+/// Per-scenario metrics as JSON rows (label, step, seed, plant, cost, itae, settling, ...).
+nlohmann::json ScenarioMetricsJson(const ScenarioSet& set, const ClosedLoopObjective::Detail& d);
+
+/// Current UTC time, ISO 8601 ("2025-01-31T12:00:00Z").
+std::string UtcNow();
+
+}  // namespace pneutune::tune

@@ -1,0 +1,1113 @@
+// Output-error fit by multiple shooting (see fit.h for the overview).
+//
+// Why multiple shooting rather than one replay per log: the stage integrates velocity, so a
+// replay of logged u drifts by ∫δv dt from the log for any parameter error (1 mV of u_bias is
+// ~0.6 mm after 3 s), and where the drift changes when the simulated stage sticks or slips the
+// cost surface gets kinks and local minima. Short segments (0.25 s by default) restart from
+// their own fitted state, so every simulated trajectory stays within a small drift of the data
+// and the residuals are smooth functions of the parameters; continuity residuals with weight
+// w = continuity_weight·sqrt(residuals per segment) pull the segment ends together. Each state
+// component's continuity unit is the defect that moves y by about one y_scale (y itself; v·τ;
+// 4·S_d·p·T_air/σ2; z; h·Fs·L/σ2). With the default weight 1 the defects at convergence are
+// ~1 % of the noise (10 nm on 1 µm logs), so the estimate is the output-error estimate of the
+// whole log; a stiffer weight (10) gave the same estimates but made Levenberg-Marquardt crawl
+// for 100+ iterations along the near-constraint on closed-loop logs with stick-slip hunting.
+// A very weak weight (1e-3) decouples the segments: an L-step-ahead prediction-error fit, the
+// right choice for long real logs whose model error would otherwise show as drift (EMPS).
+// Segments also parallelise (FitOptions::num_threads) and keep each Jet sweep short.
+//
+// Why staged fitting and the pole-swap restart (measured on the golden logs, Table 2 start):
+// - With stiff continuity (weight 10) fitting the eight default parameters from Table 2 in two
+//   stages (valve+viscous+Coulomb, then all friction) stalled: vs and ΔF are barely seen (Fs − Fc
+//   moves friction by ~10 mN) and their first Gauss-Newton steps threw vs by e-folds to its bound,
+//   into a valley where the film model (vb) imitates the Stribeck drop, at 4× the noise cost. The
+//   stages are therefore: (1) valve, viscous and Coulomb; (2) + presliding stiffness σ0; (3) + ΔF;
+//   (4) + vs, n; (5) + film dynamics. Coulomb friction belongs to stage 1 because it acts at the
+//   mechanical node only: it is what tells the valve pole from the mechanical pole, which fit the
+//   linear part equally well swapped. With the default weight 1, FitStrategy::kDirect (all at
+//   once) also converged on all four golden/closed-loop test sets, in 2–3× fewer iterations; the
+//   staged default is kept as the safer choice for starts farther away than 20–40 %.
+// - With the Table 2 poles (0.080 s, 0.086 s) between the truth and its mirror, stage 1 lands in
+//   either basin. After stage 1 the mirrored point (T_air ↔ (m+T)/σ2, forces scaled to keep the
+//   velocity per volt) is fitted too and the lower cost continues; a mirror run that is still
+//   > 1.5× the other's cost after 10 iterations, or whose T_air returns to the other's, is
+//   stopped (SwapWatch). Unless that early contest was decided by a converged run, it is
+//   repeated on the full free set at the end, where a near tie is reported as ambiguous.
+// Both cost little next to the fit itself: early stages run on short Jets.
+
+#include "pneutune/identify/fit.h"
+
+#include <ceres/ceres.h>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <numeric>
+#include <ostream>
+#include <set>
+#include <sstream>
+
+#include "pneutune/io/error.h"
+#include "pneutune/io/json_fields.h"
+#include "pneutune/io/params_json.h"
+
+namespace pneutune {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr std::size_t kMinSamples = 100;
+constexpr std::size_t kMinSegmentSamples = 20;
+/// Initial trust-region radius of the stages after the first (see run_stage).
+constexpr double kLaterStageRadius = 1e4;
+/// Iteration cap of a pole-swap run (a competitive mirror converges in ~20-40 on the golden logs).
+constexpr int kMaxSwapIterations = 40;
+
+double Seconds(Clock::time_point a) { return std::chrono::duration<double>(Clock::now() - a).count(); }
+
+std::string LogName(const LogData& log, std::size_t i) {
+  return log.path.empty() ? "log #" + std::to_string(i + 1) : log.path;
+}
+
+double MedianDt(const LogData& log) {
+  std::vector<double> d(log.t.size() - 1);
+  for (std::size_t k = 0; k + 1 < log.t.size(); ++k) d[k] = log.t[k + 1] - log.t[k];
+  std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
+  return d[d.size() / 2];
+}
+
+void CheckLog(const LogData& log, std::size_t i, const FitOptions& opt) {
+  const std::string name = LogName(log, i);
+  const std::size_t n = log.t.size();
+  if (log.u.size() != n || log.y.size() != n) {
+    throw InputError(name + ": columns t, u, y have different lengths (" + std::to_string(n) + ", " +
+                     std::to_string(log.u.size()) + ", " + std::to_string(log.y.size()) + ")");
+  }
+  if (n < kMinSamples) {
+    throw InputError(name + ": too short: " + std::to_string(n) + " samples" +
+                     (n > 1 ? " (" + FormatDouble(log.t.back() - log.t.front()) + " s)" : std::string()) +
+                     "; a fit needs at least " + std::to_string(kMinSamples) + " samples");
+  }
+  for (std::size_t k = 0; k < n; ++k) {
+    if (!std::isfinite(log.t[k]) || !std::isfinite(log.u[k]) || !std::isfinite(log.y[k])) {
+      throw InputError(name + ": sample " + std::to_string(k) + " is not finite");
+    }
+    if (k > 0 && !(log.t[k] > log.t[k - 1])) {
+      throw InputError(name + ": time is not strictly increasing at sample " + std::to_string(k));
+    }
+  }
+  const auto [umin, umax] = std::minmax_element(log.u.begin(), log.u.end());
+  if (*umax - *umin <= 1e-12 * (1.0 + std::abs(*umax))) {
+    throw InputError(name + ": no excitation: u is constant (" + FormatDouble(*umin) + " V) over all " +
+                     std::to_string(n) + " samples; a fit needs a log in which the command changes");
+  }
+  const auto [ymin, ymax] = std::minmax_element(log.y.begin(), log.y.end());
+  if (*ymax - *ymin <= 10.0 * opt.y_scale) {
+    throw InputError(name + ": the stage does not move: y spans only " + FormatDouble(*ymax - *ymin) +
+                     " m (<= 10·y_scale = " + FormatDouble(10.0 * opt.y_scale) + " m); nothing to fit");
+  }
+}
+
+/// Least-squares slope of y over the samples [k − w, k + w] (clipped to the log) [m/s].
+double VelocityAt(const LogData& log, std::size_t k, std::size_t w) {
+  const std::size_t a = k >= w ? k - w : 0, b = std::min(log.t.size() - 1, k + w);
+  double st = 0, sy = 0;
+  const double m = static_cast<double>(b - a + 1);
+  for (std::size_t i = a; i <= b; ++i) {
+    st += log.t[i];
+    sy += log.y[i];
+  }
+  st /= m;
+  sy /= m;
+  double num = 0, den = 0;
+  for (std::size_t i = a; i <= b; ++i) {
+    num += (log.t[i] - st) * (log.y[i] - sy);
+    den += (log.t[i] - st) * (log.t[i] - st);
+  }
+  return den > 0 ? num / den : 0.0;
+}
+
+struct Segment {
+  std::size_t begin = 0, end = 0;  ///< samples; `end` is the next segment's first (or the last) sample
+  std::size_t state = 0;           ///< index into the state storage
+};
+
+struct LogLayout {
+  const LogData* log = nullptr;
+  std::string name;
+  std::vector<Segment> segs;
+  std::size_t v_window = 2;  ///< samples
+};
+
+/// A Ceres problem for one free set at one reference point (θ = 0 there).
+struct Built {
+  std::unique_ptr<ceres::Problem> problem;
+  std::vector<double> theta;
+  std::vector<FreeParameter> set;
+  std::vector<double*> state_blocks;           ///< every state block, in order
+  std::vector<ceres::ResidualBlockId> blocks;  ///< one per segment
+  std::vector<int> data_rows, cont_rows;       ///< per residual block
+};
+
+class ProgressCallback : public ceres::IterationCallback {
+ public:
+  ProgressCallback(std::ostream* out, std::string stage) : out_(out), stage_(std::move(stage)) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
+    if (out_ != nullptr) {
+      std::ostringstream line;
+      line.precision(6);
+      line << "fit: [" << stage_ << "] iter " << s.iteration << "  cost " << s.cost << "  |g| "
+           << s.gradient_max_norm << "  "
+           << (s.iteration == 0       ? "start"
+               : s.step_is_successful ? "step ok"
+                                      : "rejected")
+           << "  " << s.cumulative_time_in_seconds << " s\n";
+      *out_ << line.str() << std::flush;
+    }
+    return ceres::SOLVER_CONTINUE;
+  }
+
+ private:
+  std::ostream* out_;
+  std::string stage_;
+};
+
+/// The segments of all logs, their state storage (scaled: x_j = s_j·unit_j) and how to build a
+/// Ceres problem over them.
+class FitProblem {
+ public:
+  FitProblem(const std::vector<const LogData*>& logs, const PlantParams<double>& init, const FitOptions& opt)
+      : opt_(opt) {
+    cfg_.y_scale = opt.y_scale;
+    cfg_.loss = opt.loss;
+    cfg_.loss_scale = opt.loss_scale / opt.y_scale;
+    cfg_.sim = opt.sim;
+    ideal_valve_ = !(init.valve.T_air > 0.0);
+    const double M = init.stage.m + init.friction.T_inertia;
+    unit_ = {1e-3, 1e-2, std::max(std::abs(init.valve.K_air), 1e-9),
+             std::max(init.friction.Fs / init.friction.sigma0, 1e-12), 1e-2};
+    std::size_t n_states = 0;
+    for (std::size_t i = 0; i < logs.size(); ++i) {
+      const LogData& log = *logs[i];
+      LogLayout L;
+      L.log = &log;
+      L.name = LogName(log, i);
+      const std::size_t n = log.t.size();
+      const double duration = log.t.back() - log.t.front();
+      std::size_t n_seg = 1;
+      if (opt.segment_length > 0.0) {
+        n_seg = static_cast<std::size_t>(std::max(1.0, std::floor(duration / opt.segment_length + 0.5)));
+      }
+      n_seg = std::max<std::size_t>(1, std::min(n_seg, (n - 1) / kMinSegmentSamples));
+      std::size_t prev = 0;
+      for (std::size_t s = 0; s < n_seg; ++s) {
+        Segment seg;
+        seg.begin = prev;
+        if (s + 1 == n_seg) {
+          seg.end = n - 1;
+        } else {
+          const double tb =
+              log.t.front() + duration * static_cast<double>(s + 1) / static_cast<double>(n_seg);
+          seg.end =
+              static_cast<std::size_t>(std::lower_bound(log.t.begin(), log.t.end(), tb) - log.t.begin());
+        }
+        seg.state = n_states++;
+        prev = seg.end;
+        L.segs.push_back(seg);
+      }
+      L.v_window = std::max<std::size_t>(
+          2, static_cast<std::size_t>(std::lround(opt.velocity_window / MedianDt(log))));
+      layouts_.push_back(std::move(L));
+    }
+    states_.assign(n_states, std::array<double, kStateSize>{});
+    // Continuity units: the defect of each component that moves y by about one y_scale.
+    const double seg_len = opt.segment_length > 0 ? opt.segment_length : 1.0;
+    const double tau_v = std::min(seg_len, M / std::max(init.friction.sigma2, 1e-12));
+    const double y_s = opt.y_scale;
+    base_cont_ = {y_s, y_s / tau_v,
+                  y_s * init.friction.sigma2 / (4.0 * init.stage.S_d * std::max(init.valve.T_air, 1e-6)), y_s,
+                  y_s * init.friction.sigma2 / (std::max(init.friction.Fs, 1e-12) * seg_len)};
+  }
+
+  const std::vector<LogLayout>& layouts() const { return layouts_; }
+  std::vector<std::array<double, kStateSize>>& states() { return states_; }
+  const OutputErrorConfig& config() const { return cfg_; }
+  bool rest_start() const { return opt_.initial_state == InitialState::kRest; }
+  SegmentStart StartOf(std::size_t s) const {
+    if (s > 0) return SegmentStart::kState;
+    return rest_start() ? SegmentStart::kRest : SegmentStart::kMoving;
+  }
+
+  /// Physical start state of segment s of log L as stored.
+  PlantState<double> StoredState(const Plant<double>& plant, const LogLayout& L, std::size_t s) const {
+    return StartStateFromBlock(plant, StartOf(s), states_[L.segs[s].state].data(), unit_);
+  }
+
+  void Store(const LogLayout& L, std::size_t s, const PlantState<double>& x) {
+    auto& st = states_[L.segs[s].state];
+    switch (StartOf(s)) {
+      case SegmentStart::kRest:
+        st = {x.y / unit_[0], x.p / unit_[2], 0, 0, 0};
+        break;
+      case SegmentStart::kMoving:
+        st = {x.y / unit_[0], x.v / unit_[1], x.p / unit_[2], 0, 0};
+        break;
+      case SegmentStart::kState:
+        st = {x.y / unit_[0], x.v / unit_[1], x.p / unit_[2], x.z / unit_[3], x.h / unit_[4]};
+        break;
+    }
+  }
+
+  /// Segment data with spans into the log and the residual layout. Data residuals are taken at
+  /// every sample k with k % decimation == 0, and at the log's last sample.
+  SegmentData MakeSegmentData(const LogLayout& L, std::size_t s) const {
+    const Segment& seg = L.segs[s];
+    const LogData& log = *L.log;
+    SegmentData d;
+    const std::size_t len = seg.end - seg.begin + 1;
+    d.t = std::span<const double>(log.t).subspan(seg.begin, len);
+    d.u = std::span<const double>(log.u).subspan(seg.begin, len);
+    d.y = std::span<const double>(log.y).subspan(seg.begin, len);
+    const bool last = s + 1 == L.segs.size();
+    const std::size_t stop = last ? seg.end : seg.end - 1;
+    const std::size_t dec = static_cast<std::size_t>(opt_.decimation);
+    for (std::size_t k = seg.begin; k <= stop; ++k) {
+      if (k % dec == 0 || k + 1 == log.t.size())
+        d.residual_at.push_back(static_cast<std::uint32_t>(k - seg.begin));
+    }
+    d.start = StartOf(s);
+    d.state_unit = unit_;
+    d.has_next = !last;
+    if (d.has_next) {
+      const double w = opt_.continuity_weight *
+                       std::sqrt(static_cast<double>(std::max<std::size_t>(1, d.residual_at.size())));
+      for (int j = 0; j < kStateSize; ++j) {
+        d.tied[j] = !(j == 2 && ideal_valve_);
+        d.continuity_unit[j] = base_cont_[j] / w;
+      }
+    }
+    return d;
+  }
+
+  /// Block entries held constant: p for an ideal valve (it is not a state then).
+  std::vector<int> Held(std::size_t s) const {
+    std::vector<int> held;
+    if (ideal_valve_) held.push_back(StartBlockP(StartOf(s)));
+    return held;
+  }
+
+  /// Initial segment states: y and v from the data (or, with keep_yv, as currently stored);
+  /// p, z, h by replaying each segment with `p` from the previous segment's end, so the valve
+  /// state is consistent with the logged u and the friction state with the motion.
+  void InitializeStates(const PlantParams<double>& p, bool keep_yv) {
+    const Plant<double> plant(p);
+    const Simulator<double> sim(plant, opt_.sim);
+    const auto& fr = plant.friction();
+    auto fix_friction = [&](PlantState<double>& x) {
+      // Sliding: the bristles sit at their steady deflection g/σ0 in the direction of motion.
+      if (std::abs(x.v) > 1e-4) {
+        const double av = std::abs(x.v);
+        x.h = fr.FilmSteadyState(av);
+        x.z = std::copysign(fr.G(av, x.h) / p.friction.sigma0, x.v);
+      }
+    };
+    for (const LogLayout& L : layouts_) {
+      const LogData& log = *L.log;
+      PlantState<double> carried;
+      for (std::size_t s = 0; s < L.segs.size(); ++s) {
+        const Segment& seg = L.segs[s];
+        const PlantState<double> stored = StoredState(plant, L, s);
+        const double y = keep_yv ? stored.y : log.y[seg.begin];
+        const double v = keep_yv ? stored.v : VelocityAt(log, seg.begin, L.v_window);
+        // The first segment starts with the valve settled on u_0 (the fit moves p0).
+        const double p_settled = p.valve.K_air * plant.valve().EffectiveInput(log.u[seg.begin]);
+        PlantState<double> x;
+        if (StartOf(s) == SegmentStart::kRest) {
+          x = RestState(plant, y, p_settled);
+        } else if (StartOf(s) == SegmentStart::kMoving) {
+          x = MovingState(plant, y, v, p_settled);
+        } else {
+          x = carried;
+          const double v_sim = x.v;
+          x.y = y;
+          x.v = v;
+          if (std::signbit(v_sim) != std::signbit(v) || std::abs(v_sim) < 1e-4) fix_friction(x);
+        }
+        Store(L, s, x);
+        x = StoredState(plant, L, s);
+        const std::size_t len = seg.end - seg.begin + 1;
+        PlantState<double> end = x;
+        const SimStatus status = sim.Replay(x, std::span<const double>(log.t).subspan(seg.begin, len),
+                                            std::span<const double>(log.u).subspan(seg.begin, len),
+                                            [&](std::size_t k, const PlantState<double>& xs) {
+                                              if (k + 1 == len) end = xs;
+                                            });
+        if (!status.ok)
+          end =
+              RestState(plant, log.y[seg.end], p.valve.K_air * plant.valve().EffectiveInput(log.u[seg.end]));
+        carried = end;
+      }
+    }
+  }
+
+  Built Build(const PlantParams<double>& p, const std::vector<FreeParameter>& set) {
+    Built b;
+    ceres::Problem::Options po;
+    b.problem = std::make_unique<ceres::Problem>(po);
+    b.set = set;
+    b.theta.assign(set.size(), 0.0);
+    for (const LogLayout& L : layouts_) {
+      for (std::size_t s = 0; s < L.segs.size(); ++s) {
+        SegmentResidual r(p, set, MakeSegmentData(L, s), cfg_);
+        std::unique_ptr<ceres::CostFunction> cost =
+            opt_.numeric_diff ? MakeNumericSegmentCost(r) : MakeSegmentCost(r);
+        std::vector<double*> blocks;
+        if (!set.empty()) blocks.push_back(b.theta.data());
+        blocks.push_back(states_[L.segs[s].state].data());
+        if (s + 1 < L.segs.size()) blocks.push_back(states_[L.segs[s + 1].state].data());
+        b.blocks.push_back(b.problem->AddResidualBlock(cost.release(), nullptr, blocks));
+        b.data_rows.push_back(r.num_data_residuals());
+        b.cont_rows.push_back(r.num_continuity_residuals());
+        b.state_blocks.push_back(states_[L.segs[s].state].data());
+      }
+      for (std::size_t s = 0; s < L.segs.size(); ++s) {
+        const std::vector<int> held = Held(s);
+        if (!held.empty()) {
+          b.problem->SetManifold(states_[L.segs[s].state].data(),
+                                 new ceres::SubsetManifold(StartBlockSize(StartOf(s)), held));
+        }
+      }
+    }
+    for (std::size_t i = 0; i < set.size(); ++i) {
+      const double lo = set[i].ThetaLower(), hi = set[i].ThetaUpper();
+      if (std::isfinite(lo)) b.problem->SetParameterLowerBound(b.theta.data(), static_cast<int>(i), lo);
+      if (std::isfinite(hi)) b.problem->SetParameterUpperBound(b.theta.data(), static_cast<int>(i), hi);
+    }
+    return b;
+  }
+
+  /// Evaluates every segment at p (states as stored); the first failing one as a message.
+  std::string FirstFailure(const PlantParams<double>& p) const {
+    for (const LogLayout& L : layouts_) {
+      for (std::size_t s = 0; s < L.segs.size(); ++s) {
+        SegmentResidual r(p, {}, MakeSegmentData(L, s), cfg_);
+        std::vector<double> res(static_cast<std::size_t>(r.num_residuals()));
+        const double* next = s + 1 < L.segs.size() ? states_[L.segs[s + 1].state].data() : nullptr;
+        if (!r.Evaluate<double, double>(nullptr, states_[L.segs[s].state].data(), next, res.data())) {
+          return L.name + ": the model cannot be simulated at the starting parameters from t = " +
+                 FormatDouble(L.log->t[L.segs[s].begin]) + " s (it diverges or leaves the state limits)";
+        }
+      }
+    }
+    return {};
+  }
+
+  /// Multiple-shooting and free-run scores of every log at p (states as stored).
+  std::vector<LogFitStats> Score(const PlantParams<double>& p) const {
+    std::vector<LogFitStats> out;
+    const Plant<double> plant(p);
+    const Simulator<double> sim(plant, opt_.sim);
+    for (const LogLayout& L : layouts_) {
+      const LogData& log = *L.log;
+      LogFitStats st;
+      st.path = log.path;
+      st.samples = log.t.size();
+      st.duration = log.t.back() - log.t.front();
+      st.y_ms.assign(log.t.size(), kNaN);
+      for (std::size_t s = 0; s < L.segs.size(); ++s) {
+        SegmentResidual r(p, {}, MakeSegmentData(L, s), cfg_);
+        std::vector<double> res(static_cast<std::size_t>(r.num_residuals()));
+        std::vector<double> ys(L.segs[s].end - L.segs[s].begin + 1, kNaN);
+        const double* next = s + 1 < L.segs.size() ? states_[L.segs[s + 1].state].data() : nullptr;
+        PlantState<double> x_end;
+        if (r.Evaluate<double, double>(nullptr, states_[L.segs[s].state].data(), next, res.data(), &x_end,
+                                       ys.data())) {
+          const std::size_t stop = s + 1 < L.segs.size() ? ys.size() - 1 : ys.size();
+          for (std::size_t k = 0; k < stop; ++k) st.y_ms[L.segs[s].begin + k] = ys[k];
+          if (s + 1 < L.segs.size()) {
+            st.max_defect_y = std::max(st.max_defect_y, std::abs(x_end.y - StoredState(plant, L, s + 1).y));
+          }
+        }
+      }
+      st.fit_percent_ms = FitPercent(log.y, st.y_ms);
+      st.rms_ms = Rms(log.y, st.y_ms);
+      st.y_free.assign(log.t.size(), kNaN);
+      const SimStatus status =
+          sim.Replay(StoredState(plant, L, 0), log.t, log.u,
+                     [&](std::size_t k, const PlantState<double>& x) { st.y_free[k] = x.y; });
+      st.free_run_ok = status.ok;
+      if (!status.ok) st.message = "free-run replay: " + status.message;
+      st.fit_percent = FitPercent(log.y, st.y_free);
+      st.rms = Rms(log.y, st.y_free);
+      out.push_back(std::move(st));
+    }
+    return out;
+  }
+
+  static double Rms(const std::vector<double>& y, const std::vector<double>& yh) {
+    double s = 0;
+    for (std::size_t k = 0; k < y.size(); ++k) s += (y[k] - yh[k]) * (y[k] - yh[k]);
+    return std::sqrt(s / static_cast<double>(y.size()));
+  }
+
+  /// Fitted initial-state parameters per log (for the degrees of freedom).
+  int InitialStateDof() const {
+    const int per = StartBlockSize(StartOf(0)) - (ideal_valve_ ? 1 : 0);
+    return per * static_cast<int>(layouts_.size());
+  }
+
+ private:
+  const FitOptions& opt_;
+  OutputErrorConfig cfg_;
+  bool ideal_valve_ = false;
+  std::array<double, kStateSize> unit_{}, base_cont_{};
+  std::vector<LogLayout> layouts_;
+  std::vector<std::array<double, kStateSize>> states_;
+};
+
+ceres::Solver::Options SolverOptions(const FitOptions& opt) {
+  ceres::Solver::Options so;
+  so.minimizer_type = ceres::TRUST_REGION;
+  so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+  so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+#if !defined(CERES_NO_SUITESPARSE)
+  so.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
+#else
+  so.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
+#endif
+  so.max_num_iterations = opt.max_iterations;
+  so.function_tolerance = opt.function_tolerance;
+  so.gradient_tolerance = opt.gradient_tolerance;
+  so.parameter_tolerance = opt.parameter_tolerance;
+  so.num_threads = opt.num_threads;
+  // With bounds Ceres runs a projected Armijo line search on every step; with polynomial
+  // interpolation it evaluates the full Jacobian there too, doubling the cost of an iteration.
+  // Bisection needs function values only.
+  so.line_search_interpolation_type = ceres::BISECTION;
+  so.logging_type = ceres::SILENT;
+  so.minimizer_progress_to_stdout = false;
+  return so;
+}
+
+/// Stops a pole-swap run that cannot win: after a few iterations its cost is still well above the
+/// solution it competes with, or its T_air has come back to that solution's (one basin only).
+class SwapWatch : public ceres::IterationCallback {
+ public:
+  SwapWatch(const Built& b, double rival_cost, double rival_T_air)
+      : b_(b), cost_(rival_cost), T_air_(rival_T_air) {
+    for (std::size_t i = 0; i < b.set.size(); ++i) {
+      if (b.set[i].key == "T_air") i_T_ = static_cast<int>(i);
+    }
+  }
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
+    if (s.iteration >= 10 && s.cost > 1.5 * cost_) return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
+    if (s.iteration >= 3 && i_T_ >= 0) {
+      const double T = b_.set[static_cast<std::size_t>(i_T_)].Value(b_.theta[static_cast<std::size_t>(i_T_)]);
+      if (std::abs(T / T_air_ - 1.0) < 5e-3) return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
+    }
+    return ceres::SOLVER_CONTINUE;
+  }
+
+ private:
+  const Built& b_;
+  double cost_, T_air_;
+  int i_T_ = -1;
+};
+
+StageSummary Solve(Built& b, const FitOptions& opt, const std::string& name,
+                   ceres::IterationCallback* watch = nullptr, double initial_radius = 1e4) {
+  ceres::Solver::Options so = SolverOptions(opt);
+  so.initial_trust_region_radius = initial_radius;
+  ProgressCallback cb(opt.progress, name);
+  so.callbacks.push_back(&cb);
+  if (watch != nullptr) {
+    so.callbacks.push_back(watch);
+    so.update_state_every_iteration = true;
+  }
+  ceres::Solver::Summary sum;
+  ceres::Solve(so, b.problem.get(), &sum);
+  StageSummary st;
+  st.name = name;
+  for (const auto& f : b.set) st.keys.push_back(f.key);
+  st.iterations = static_cast<int>(sum.iterations.size()) - 1;
+  st.initial_cost = sum.initial_cost;
+  st.final_cost = sum.final_cost;
+  st.seconds = sum.total_time_in_seconds;
+  st.termination = ceres::TerminationTypeToString(sum.termination_type) + std::string(": ") + sum.message;
+  if (sum.termination_type == ceres::FAILURE) st.final_cost = kNaN;
+  return st;
+}
+
+std::vector<FreeParameter> Select(const std::vector<FreeParameter>& all, const std::set<std::string>& keys) {
+  std::vector<FreeParameter> out;
+  for (const auto& f : all) {
+    if (keys.count(f.key)) out.push_back(f);
+  }
+  return out;
+}
+
+struct StagePlan {
+  std::string name;
+  std::set<std::string> keys;  // cumulative
+};
+
+std::vector<StagePlan> PlanStages(const std::vector<std::string>& keys, FitStrategy strategy) {
+  const std::set<std::string> all(keys.begin(), keys.end());
+  if (strategy == FitStrategy::kDirect) return {{"all", all}};
+  // Coulomb friction joins the valve and viscous stage: it acts at the mechanical node only, so it
+  // is what tells the valve pole from the mechanical pole (without it a swapped pair fits the
+  // linear part exactly as well). Presliding stiffness next, then the small Stribeck bump.
+  static const std::set<std::string> kLinear = {"T_air", "K_air", "sigma2", "u_bias", "m",
+                                                "S_d",   "k",     "T",      "sigma1", "Fc"};
+  static const std::set<std::string> kPresliding = {"sigma0"};
+  static const std::set<std::string> kStribeck = {"dF"};
+  static const std::set<std::string> kStribeckShape = {"vs", "n"};
+  std::vector<StagePlan> plan;
+  std::set<std::string> cum;
+  auto add = [&](const std::string& name, const std::set<std::string>& group) {
+    bool grew = false;
+    for (const auto& k : all) {
+      if (group.count(k) && cum.insert(k).second) grew = true;
+    }
+    if (grew) plan.push_back({name, cum});
+  };
+  add("valve+viscous+Coulomb", kLinear);
+  add("+presliding", kPresliding);
+  add("+Stribeck", kStribeck);
+  add("+Stribeck velocity", kStribeckShape);
+  std::set<std::string> rest;
+  for (const auto& k : all) {
+    if (!cum.count(k)) rest.insert(k);
+  }
+  add("+film", rest);
+  for (std::size_t i = 0; i < plan.size(); ++i) {
+    plan[i].name = std::to_string(i + 1) + "/" + std::to_string(plan.size()) + " " + plan[i].name;
+  }
+  return plan;
+}
+
+/// The point with valve pole and mechanical pole swapped: T_air' = (m+T)/σ2, σ2' = (m+T)/T_air,
+/// and every free force parameter scaled by σ2'/σ2 so the steady velocity per volt and the
+/// Coulomb velocity offset Fc/σ2 are kept.
+bool Mirror(const PlantParams<double>& p, const std::vector<FreeParameter>& set, PlantParams<double>& out) {
+  auto has = [&](const char* k) {
+    return std::any_of(set.begin(), set.end(), [&](const FreeParameter& f) { return f.key == k; });
+  };
+  if (!has("T_air") || !has("sigma2") || !(p.valve.T_air > 0.0)) return false;
+  const double M = p.stage.m + p.friction.T_inertia;
+  const double tau_m = M / p.friction.sigma2;
+  if (std::abs(tau_m / p.valve.T_air - 1.0) < 0.01)
+    return false;  // coincident poles: the swap is the identity
+  const double r = tau_m / p.valve.T_air;
+  out = p;
+  out.valve.T_air = tau_m;
+  out.friction.sigma2 = M / p.valve.T_air;
+  if (has("K_air")) out.valve.K_air *= r;
+  const double dF = p.friction.Fs - p.friction.Fc;
+  if (has("Fc")) out.friction.Fc *= r;
+  out.friction.Fs = out.friction.Fc + (has("dF") ? dF * r : dF);
+  if (has("sigma0")) out.friction.sigma0 *= r;
+  if (has("sigma1")) out.friction.sigma1 *= r;
+  for (const auto& f : set) {
+    const double v = FreeKeyValue(out, f.key);
+    if (v < f.lower || v > f.upper) SetFreeKeyValue(out, f.key, std::clamp(v, f.lower, f.upper));
+  }
+  return true;
+}
+
+/// Information matrix of θ with the segment states eliminated (Schur complement of JᵀJ), and
+/// the data residual sum of squares, at the problem's current point.
+struct Information {
+  Eigen::MatrixXd S;
+  double ssr_data = 0.0;
+  int n_data = 0;
+  bool ok = false;
+};
+
+Information MarginalInformation(Built& b) {
+  Information info;
+  const int nt = static_cast<int>(b.theta.size());
+  ceres::Problem::EvaluateOptions eo;
+  if (nt > 0) eo.parameter_blocks.push_back(b.theta.data());
+  std::set<double*> seen;
+  for (double* s : b.state_blocks) {
+    if (seen.insert(s).second) eo.parameter_blocks.push_back(s);
+  }
+  eo.residual_blocks = b.blocks;
+  double cost = 0;
+  std::vector<double> res;
+  ceres::CRSMatrix J;
+  if (!b.problem->Evaluate(eo, &cost, &res, nullptr, &J)) return info;
+  std::size_t row = 0;
+  for (std::size_t i = 0; i < b.blocks.size(); ++i) {
+    for (int k = 0; k < b.data_rows[i]; ++k) info.ssr_data += res[row + k] * res[row + k];
+    info.n_data += b.data_rows[i];
+    row += static_cast<std::size_t>(b.data_rows[i] + b.cont_rows[i]);
+  }
+  const int n = J.num_cols;
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n, n);
+  for (int r = 0; r < J.num_rows; ++r) {
+    for (int a = J.rows[r]; a < J.rows[r + 1]; ++a) {
+      for (int c = a; c < J.rows[r + 1]; ++c) A(J.cols[a], J.cols[c]) += J.values[a] * J.values[c];
+    }
+  }
+  A = A.selfadjointView<Eigen::Upper>();
+  const int ns = n - nt;
+  Eigen::MatrixXd S = A.topLeftCorner(nt, nt);
+  if (ns > 0 && nt > 0) {
+    Eigen::MatrixXd Ass = A.bottomRightCorner(ns, ns);
+    // Tiny ridge (1e-12 of the mean diagonal) so an unobservable state cannot make this fail.
+    Ass.diagonal().array() += 1e-12 * Ass.diagonal().mean() + 1e-300;
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(Ass);
+    S -= A.topRightCorner(nt, ns) * ldlt.solve(A.bottomLeftCorner(ns, nt));
+  }
+  info.S = 0.5 * (S + S.transpose());
+  info.ok = info.S.allFinite();
+  return info;
+}
+
+}  // namespace
+
+void FitOptions::Validate() const {
+  auto bad = [](const std::string& key, const std::string& expected, double got) {
+    throw InputError("fit option " + key + ": expected " + expected + ", got " + FormatDouble(got));
+  };
+  if (!(segment_length >= 0.0) || !std::isfinite(segment_length))
+    bad("segment_length", "a duration >= 0 s", segment_length);
+  if (decimation < 1) bad("decimation", "an integer >= 1", decimation);
+  if (!(loss_scale > 0.0) || !std::isfinite(loss_scale)) bad("loss_scale", "a length > 0 m", loss_scale);
+  if (!(y_scale > 0.0) || !std::isfinite(y_scale)) bad("y_scale", "a length > 0 m", y_scale);
+  if (!(continuity_weight > 0.0) || !std::isfinite(continuity_weight))
+    bad("continuity_weight", "a number > 0", continuity_weight);
+  if (max_iterations < 1) bad("max_iterations", "an integer >= 1", max_iterations);
+  if (!(function_tolerance > 0.0)) bad("function_tolerance", "a number > 0", function_tolerance);
+  if (!(gradient_tolerance > 0.0)) bad("gradient_tolerance", "a number > 0", gradient_tolerance);
+  if (!(parameter_tolerance > 0.0)) bad("parameter_tolerance", "a number > 0", parameter_tolerance);
+  if (num_threads < 1) bad("num_threads", "an integer >= 1", num_threads);
+  if (!(velocity_window > 0.0) || !std::isfinite(velocity_window))
+    bad("velocity_window", "a duration > 0 s", velocity_window);
+  if (!(min_fit_percent <= 100.0)) bad("min_fit_percent", "a percentage <= 100", min_fit_percent);
+  if (!(undetermined_rel_error > 0.0)) bad("undetermined_rel_error", "a number > 0", undetermined_rel_error);
+  if (!(sim.max_step > 0.0) || !std::isfinite(sim.max_step))
+    bad("sim.max_step", "a step > 0 s", sim.max_step);
+  const std::vector<std::string> keys = CanonicalFree();
+  if (keys.empty()) throw InputError("fit option free: expected at least one parameter to fit, got none");
+  if (static_cast<int>(keys.size()) + kStateSize > kMaxJetSize) {
+    throw InputError("fit option free: at most " + std::to_string(kMaxJetSize - kStateSize) +
+                     " parameters, got " + std::to_string(keys.size()));
+  }
+  for (const auto& [key, b] : bounds) {
+    const std::string k = CanonicalFreeKey(key, "--bound");
+    if (std::find(keys.begin(), keys.end(), k) == keys.end()) {
+      throw InputError("--bound " + key + ": parameter is not in the free set (add it to --free)");
+    }
+    if (!std::isnan(b.first) && !std::isnan(b.second) && !(b.first < b.second)) {
+      throw InputError("--bound " + key + ": expected lower < upper, got " + FormatDouble(b.first) + ":" +
+                       FormatDouble(b.second));
+    }
+  }
+}
+
+std::vector<std::string> FitOptions::CanonicalFree() const {
+  std::vector<std::string> out;
+  for (const auto& k : free) {
+    const std::string c = CanonicalFreeKey(k, "--free");
+    if (std::find(out.begin(), out.end(), c) != out.end())
+      throw InputError("--free: parameter '" + k + "' given twice");
+    out.push_back(c);
+  }
+  return out;
+}
+
+double FitPercent(const std::vector<double>& y, const std::vector<double>& y_hat) {
+  if (y.empty() || y.size() != y_hat.size()) return kNaN;
+  const double mean = std::accumulate(y.begin(), y.end(), 0.0) / static_cast<double>(y.size());
+  double e = 0, d = 0;
+  for (std::size_t k = 0; k < y.size(); ++k) {
+    if (!std::isfinite(y_hat[k])) return kNaN;
+    e += (y[k] - y_hat[k]) * (y[k] - y_hat[k]);
+    d += (y[k] - mean) * (y[k] - mean);
+  }
+  return d > 0 ? 100.0 * (1.0 - std::sqrt(e / d)) : kNaN;
+}
+
+FitResult Fit(const std::vector<LogData>& logs, const PlantParams<double>& init, const FitOptions& options) {
+  const auto t0 = Clock::now();
+  options.Validate();
+  ValidatePlant(init, "initial plant");
+  if (logs.empty()) throw InputError("fit: no logs given (--log)");
+  for (std::size_t i = 0; i < logs.size(); ++i) CheckLog(logs[i], i, options);
+
+  FitResult result;
+  result.options = options;
+  result.options.progress = nullptr;
+  result.initial = init;
+  result.free = options.CanonicalFree();
+  const std::vector<FreeParameter> full = MakeFreeSet(result.free, init, options.bounds);
+
+  std::vector<const LogData*> ptrs;
+  for (const auto& l : logs) ptrs.push_back(&l);
+  for (std::size_t i = 0; i < logs.size(); ++i) {
+    if (logs[i].irregular)
+      result.warnings.push_back(LogName(logs[i], i) + ": irregular sampling (intervals differ by > 1 %)");
+  }
+  FitProblem fp(ptrs, init, options);
+  fp.InitializeStates(init, false);
+  if (std::string fail = fp.FirstFailure(init); !fail.empty()) {
+    result.ok = false;
+    result.message = fail;
+    result.params = init;
+    result.seconds = Seconds(t0);
+    return result;
+  }
+
+  PlantParams<double> cur = init;
+  // `radius`: initial trust region. The later stages use kLaterStageRadius; a small one (1) was
+  // tried against vs running off to its bound and did not help (the remedy is the staging), it
+  // only cost iterations.
+  auto run_stage = [&](const std::vector<FreeParameter>& set, const std::string& name, PlantParams<double>& p,
+                       const PlantParams<double>* rival = nullptr, double rival_cost = 0.0,
+                       double radius = 1e4) {
+    Built b = fp.Build(p, Recenter(set, p));
+    std::unique_ptr<SwapWatch> watch;
+    FitOptions stage_options = options;
+    if (rival != nullptr) {
+      watch = std::make_unique<SwapWatch>(b, rival_cost, rival->valve.T_air);
+      stage_options.max_iterations = std::min(options.max_iterations, kMaxSwapIterations);
+    }
+    StageSummary st = Solve(b, stage_options, name, watch.get(), radius);
+    if (std::isfinite(st.final_cost)) p = ApplyFree(p, b.set, b.theta);
+    return st;
+  };
+  // Pole-swap restart: re-runs `set` from the mirrored point; keeps the lower cost.
+  PlantParams<double> other = cur;  // the losing point of the last swap
+  bool swap_on_full = false;        // the last swap compared fits of the whole free set
+  auto try_swap = [&](const std::vector<FreeParameter>& set, double primary_cost, const std::string& name) {
+    PlantParams<double> m;
+    if (!Mirror(cur, set, m)) return false;
+    result.pole_swap_tried = true;
+    result.primary_cost = primary_cost;
+    swap_on_full = set.size() == full.size();
+    const auto saved = fp.states();
+    fp.InitializeStates(m, true);
+    StageSummary st = fp.FirstFailure(m).empty()
+                          ? run_stage(set, name, m, &cur, primary_cost)
+                          : StageSummary{name, {}, 0, kNaN, kNaN, 0.0, "mirror point cannot be simulated"};
+    result.stages.push_back(st);
+    result.pole_swap_cost = st.final_cost;
+    result.pole_swap_taken = std::isfinite(st.final_cost) && st.final_cost < primary_cost;
+    if (result.pole_swap_taken) {
+      other = cur;
+      cur = m;
+      if (st.termination.rfind("NO_CONVERGENCE", 0) == 0) {
+        // Won while still descending (stopped by kMaxSwapIterations): finish it.
+        result.stages.push_back(run_stage(set, name + " (continued)", cur));
+      }
+    } else {
+      other = m;
+      fp.states() = saved;
+    }
+    return true;
+  };
+
+  const std::vector<StagePlan> plan = PlanStages(result.free, options.strategy);
+  bool swap_decided = false, early_swap_done = false;
+  for (std::size_t i = 0; i < plan.size(); ++i) {
+    const std::vector<FreeParameter> set = Select(full, plan[i].keys);
+    StageSummary st = run_stage(set, plan[i].name, cur, nullptr, 0.0, i == 0 ? 1e4 : kLaterStageRadius);
+    result.stages.push_back(st);
+    if (!std::isfinite(st.final_cost)) {
+      result.ok = false;
+      result.params = cur;
+      result.message = "stage " + st.name + " failed: " + st.termination;
+      result.termination = st.termination;
+      result.seconds = Seconds(t0);
+      return result;
+    }
+    // The swap is tried early, in the first stage that frees both poles, while the Jets are
+    // short; it is repeated after the last stage only when the early costs were close (the
+    // friction still at its starting values can tilt an early comparison).
+    const bool last = i + 1 == plan.size();
+    if (!options.pole_swap_restart || swap_decided) continue;
+    if (!early_swap_done && try_swap(set, st.final_cost, "pole swap after " + plan[i].name)) {
+      early_swap_done = true;
+      const double lo = std::min(result.primary_cost, result.pole_swap_cost);
+      const double hi = std::max(result.primary_cost, result.pole_swap_cost);
+      // Decided only by a mirror run that converged (not one stopped early by SwapWatch).
+      const bool converged = result.stages.back().termination.rfind("CONVERGENCE", 0) == 0;
+      swap_decided = last || (converged && std::isfinite(hi) && hi > 1.5 * lo);
+      continue;
+    }
+    if (last && early_swap_done) try_swap(set, st.final_cost, "pole swap (final)");
+  }
+
+  // Final problem at the estimate (θ = 0), for covariance and identifiability.
+  Built fin = fp.Build(cur, Recenter(full, cur));
+  result.params = cur;
+  const Information info = MarginalInformation(fin);
+  const int nt = static_cast<int>(full.size());
+  const int dof = std::max(1, info.n_data - nt - fp.InitialStateDof());
+  const double s2 = info.ssr_data / dof;  // residual variance, y_scale² units
+  result.sigma_hat = std::sqrt(s2) * options.y_scale;
+  double cost_now = 0;
+  fin.problem->Evaluate(ceres::Problem::EvaluateOptions(), &cost_now, nullptr, nullptr, nullptr);
+  result.cost = cost_now;
+
+  if (result.pole_swap_tried && swap_on_full && std::isfinite(result.pole_swap_cost)) {
+    const double c_min = std::min(result.primary_cost, result.pole_swap_cost);
+    const double c_max = std::max(result.primary_cost, result.pole_swap_cost);
+    const double dchi2 = 2.0 * (c_max - c_min) / std::max(s2, 1e-300);
+    const double other_T = other.valve.T_air;
+    const bool distinct = std::abs(other_T / cur.valve.T_air - 1.0) > 0.01;
+    if (distinct && dchi2 < 4.0) {
+      result.pole_swap_ambiguous = true;
+      result.warnings.push_back(
+          "valve and mechanical poles: the swapped solution (T_air = " + FormatDouble(other_T) +
+          " s) fits within delta-chi2 = " + FormatDouble(dchi2) +
+          " < 4 of the chosen one; these logs cannot tell them apart");
+    }
+  }
+
+  // Identifiability: near-null directions of the normalised marginal information.
+  std::vector<bool> determined(static_cast<std::size_t>(nt), true);
+  std::vector<std::string> notes(static_cast<std::size_t>(nt));
+  Eigen::MatrixXd cov_theta = Eigen::MatrixXd::Constant(nt, nt, kNaN);
+  if (info.ok) {
+    Eigen::VectorXd d = info.S.diagonal().cwiseMax(0.0).cwiseSqrt();
+    const double dmax = d.maxCoeff();
+    std::vector<int> live;
+    for (int i = 0; i < nt; ++i) {
+      if (d(i) <= 1e-12 * dmax) {
+        determined[static_cast<std::size_t>(i)] = false;
+        notes[static_cast<std::size_t>(i)] = "no effect on y in these logs";
+      } else {
+        live.push_back(i);
+      }
+    }
+    const int nl = static_cast<int>(live.size());
+    if (nl > 0) {
+      Eigen::MatrixXd R(nl, nl);
+      for (int a = 0; a < nl; ++a) {
+        for (int c = 0; c < nl; ++c) R(a, c) = info.S(live[a], live[c]) / (d(live[a]) * d(live[c]));
+      }
+      // Along eigenvector e of R (normalised coordinates u_i = d_i·θ_i), one residual standard
+      // deviation of cost moves θ by δθ = D⁻¹·e·sqrt(s²/λ_e). A direction whose δθ exceeds the
+      // threshold (or that is numerically null) is one the logs cannot pin down; the parameters
+      // that carry it are named together.
+      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(R);
+      const double lmax = es.eigenvalues().maxCoeff();
+      for (int e = 0; e < nl; ++e) {
+        const double lam = es.eigenvalues()(e);
+        const bool null_dir = !(lam > 1e-12 * lmax);
+        Eigen::VectorXd step(nl);
+        for (int a = 0; a < nl; ++a) step(a) = es.eigenvectors()(a, e) / d(live[a]);
+        if (!null_dir) step *= std::sqrt(s2 / lam);
+        const double mag = step.cwiseAbs().maxCoeff();
+        if (!null_dir && !(mag > options.undetermined_rel_error)) continue;
+        std::vector<std::size_t> who;
+        for (int a = 0; a < nl; ++a) {
+          if (std::abs(step(a)) >= 0.3 * mag) who.push_back(static_cast<std::size_t>(live[a]));
+        }
+        std::string combo;
+        for (std::size_t i : who) combo += (combo.empty() ? "" : ", ") + full[i].key;
+        for (std::size_t i : who) {
+          determined[i] = false;
+          if (!notes[i].empty()) continue;
+          if (who.size() == 1) {
+            std::ostringstream os;
+            os.precision(3);
+            if (null_dir) {
+              os << "no effect on y in these logs (rank-deficient Jacobian)";
+            } else {
+              os << "poorly determined: one residual sigma of cost moves it by " << mag
+                 << (full[i].transform == ParamTransform::kLog ? " e-folds" : " scale units");
+            }
+            notes[i] = os.str();
+          } else {
+            notes[i] = std::string(null_dir ? "rank-deficient" : "poorly determined") +
+                       ": these logs see only a combination of {" + combo + "}";
+          }
+        }
+      }
+    }
+  }
+
+  // Covariance from Ceres, on the determined parameters (the rest held).
+  auto ceres_cov = [&](const std::vector<bool>& det) -> bool {
+    std::vector<int> held;
+    for (int i = 0; i < nt; ++i) {
+      if (!det[static_cast<std::size_t>(i)]) held.push_back(i);
+    }
+    if (static_cast<int>(held.size()) == nt) return false;
+    if (!held.empty()) fin.problem->SetManifold(fin.theta.data(), new ceres::SubsetManifold(nt, held));
+    ceres::Covariance::Options co;
+    co.algorithm_type = ceres::SPARSE_QR;
+    co.num_threads = options.num_threads;
+    ceres::Covariance cov(co);
+    if (!cov.Compute(std::vector<const double*>{fin.theta.data()}, fin.problem.get())) return false;
+    std::vector<double> c(static_cast<std::size_t>(nt * nt));
+    if (!cov.GetCovarianceBlock(fin.theta.data(), fin.theta.data(), c.data())) return false;
+    for (int i = 0; i < nt; ++i) {
+      for (int j = 0; j < nt; ++j) {
+        const bool live = det[static_cast<std::size_t>(i)] && det[static_cast<std::size_t>(j)];
+        cov_theta(i, j) = live ? c[static_cast<std::size_t>(i * nt + j)] * s2 : kNaN;
+      }
+    }
+    return true;
+  };
+  std::vector<bool> all_true(static_cast<std::size_t>(nt), true);
+  if (ceres_cov(all_true)) {
+    result.covariance_ok = true;
+    result.covariance_note = "ceres::Covariance (SPARSE_QR), full rank";
+  } else if (ceres_cov(determined)) {
+    result.covariance_ok = true;
+    result.covariance_note =
+        "ceres::Covariance (SPARSE_QR) is rank-deficient over the full free set; computed with the "
+        "undetermined parameters held";
+  } else {
+    result.covariance_note = "ceres::Covariance failed (rank-deficient Jacobian)";
+    if (info.ok) {
+      // Fall back to the inverse of the marginal information over the determined parameters.
+      std::vector<int> live;
+      for (int i = 0; i < nt; ++i) {
+        if (determined[static_cast<std::size_t>(i)]) live.push_back(i);
+      }
+      Eigen::MatrixXd Sl(live.size(), live.size());
+      for (std::size_t a = 0; a < live.size(); ++a) {
+        for (std::size_t c = 0; c < live.size(); ++c) Sl(a, c) = info.S(live[a], live[c]);
+      }
+      const Eigen::LDLT<Eigen::MatrixXd> ldlt(Sl);
+      const Eigen::MatrixXd Cl =
+          (ldlt.info() == Eigen::Success && ldlt.isPositive()
+               ? Eigen::MatrixXd(ldlt.solve(Eigen::MatrixXd::Identity(Sl.rows(), Sl.cols())))
+               : Eigen::MatrixXd(Sl.completeOrthogonalDecomposition().pseudoInverse())) *
+          s2;
+      for (std::size_t a = 0; a < live.size(); ++a) {
+        for (std::size_t c = 0; c < live.size(); ++c) cov_theta(live[a], live[c]) = Cl(a, c);
+      }
+      result.covariance_ok = !live.empty();
+      result.covariance_note +=
+          "; standard errors from the inverse of the marginal information of the determined parameters";
+    }
+  }
+
+  // Estimates, intervals, bounds.
+  result.correlation.assign(static_cast<std::size_t>(nt),
+                            std::vector<double>(static_cast<std::size_t>(nt), kNaN));
+  for (int i = 0; i < nt; ++i) {
+    const FreeParameter& f = fin.set[static_cast<std::size_t>(i)];
+    ParameterEstimate e;
+    e.key = f.key;
+    e.initial = FreeKeyValue(init, f.key);
+    e.value = FreeKeyValue(cur, f.key);
+    const double se_theta = std::sqrt(cov_theta(i, i));
+    e.determined = determined[static_cast<std::size_t>(i)];
+    e.note = notes[static_cast<std::size_t>(i)];
+    if (!std::isfinite(se_theta)) {
+      e.determined = false;
+      e.std_error = kNaN;
+      e.ci_lower = e.ci_upper = kNaN;
+      if (e.note.empty()) e.note = "covariance not available";
+    } else {
+      e.std_error = f.Slope(0.0) * se_theta;
+      if (f.transform == ParamTransform::kLog) {
+        e.ci_lower = e.value * std::exp(-1.96 * se_theta);
+        e.ci_upper = e.value * std::exp(1.96 * se_theta);
+      } else {
+        e.ci_lower = e.value - 1.96 * e.std_error;
+        e.ci_upper = e.value + 1.96 * e.std_error;
+      }
+      if (se_theta > options.undetermined_rel_error) {
+        e.determined = false;
+        std::ostringstream os;
+        os.precision(3);
+        if (f.transform == ParamTransform::kLog) {
+          os << "relative standard error " << 100.0 * se_theta << " %";
+        } else {
+          os << "standard error " << e.std_error << " (scale " << f.scale << ")";
+        }
+        e.note = e.note.empty() ? "poorly determined: " + os.str() : e.note + " (" + os.str() + ")";
+      }
+    }
+    const double tl = f.ThetaLower(), tu = f.ThetaUpper();
+    if (std::isfinite(tl) && std::abs(0.0 - tl) < 1e-6 * std::max(1.0, std::abs(tl))) e.at_bound = "lower";
+    if (std::isfinite(tu) && std::abs(tu - 0.0) < 1e-6 * std::max(1.0, std::abs(tu))) e.at_bound = "upper";
+    if (!e.at_bound.empty()) {
+      result.warnings.push_back(f.key + " is at its " + e.at_bound + " bound (" +
+                                FormatDouble(e.at_bound == "lower" ? f.lower : f.upper) + ")");
+    }
+    if (!e.determined) result.undetermined.push_back(f.key);
+    result.estimates.push_back(e);
+    for (int j = 0; j < nt; ++j) {
+      const double c = cov_theta(i, j) / std::sqrt(cov_theta(i, i) * cov_theta(j, j));
+      result.correlation[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)] =
+          std::isfinite(c) ? c : kNaN;
+    }
+  }
+
+  // Scores.
+  result.logs = fp.Score(cur);
+  for (const auto& s : result.stages) result.iterations += s.iterations;
+  result.termination = result.stages.back().termination;
+  for (auto it = result.stages.rbegin(); it != result.stages.rend(); ++it) {
+    if (it->name != "pole swap" || result.pole_swap_taken) {
+      result.termination = it->termination;
+      break;
+    }
+  }
+  for (const auto& s : result.stages) {
+    if (s.termination.rfind("NO_CONVERGENCE", 0) == 0 && s.name.rfind("pole swap", 0) != 0) {
+      result.warnings.push_back("stage " + s.name + " stopped at the iteration limit (" +
+                                std::to_string(options.max_iterations) +
+                                ", --max-iterations) before converging");
+    }
+  }
+  result.ok = true;
+  for (const auto& l : result.logs) {
+    const std::string name = l.path.empty() ? "a log" : l.path;
+    if (!l.free_run_ok || !(l.fit_percent >= options.min_fit_percent)) {
+      result.ok = false;
+      std::ostringstream os;
+      os.precision(4);
+      os << name << ": the model does not follow this log (free-run fit " << l.fit_percent << " % < "
+         << options.min_fit_percent << " %" << (l.free_run_ok ? "" : "; " + l.message) << ")";
+      result.message += (result.message.empty() ? "" : "; ") + os.str();
+    }
+  }
+  if (result.ok) {
+    std::ostringstream os;
+    os.precision(4);
+    double worst = 100.0;
+    for (const auto& l : result.logs) worst = std::min(worst, l.fit_percent);
+    os << "fitted " << nt << " parameters to " << logs.size() << " log(s); worst fit " << worst << " %";
+    result.message = os.str();
+  }
+  result.seconds = Seconds(t0);
+  return result;
+}
+
+LogFitStats ScoreLog(const LogData& log, const PlantParams<double>& params, const FitOptions& options) {
+  options.Validate();
+  CheckLog(log, 0, options);
+  FitProblem fp({&log}, params, options);
+  fp.InitializeStates(params, false);
+  if (std::string fail = fp.FirstFailure(params); !fail.empty()) {
+    LogFitStats st;
+    st.path = log.path;
+    st.samples = log.size();
+    st.free_run_ok = false;
+    st.fit_percent = st.fit_percent_ms = kNaN;
+    st.message = fail;
+    return st;
+  }
+  Built b = fp.Build(params, {});
+  FitOptions quiet = options;
+  quiet.progress = nullptr;
+  Solve(b, quiet, "validate");
+  return fp.Score(params).front();
+}
+
+}  // namespace pneutune

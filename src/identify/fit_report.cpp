@@ -1,0 +1,253 @@
+// The printed report and the plant file's "fit" section.
+
+#include <ceres/version.h>
+
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <sstream>
+
+#include "pneutune/identify/fit.h"
+#include "pneutune/io/json_fields.h"
+
+namespace pneutune {
+namespace {
+
+std::string Num(double x, int digits = 6) {
+  if (!std::isfinite(x)) return "n/a";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*g", digits, x);
+  return buf;
+}
+
+std::string Pad(const std::string& s, std::size_t w) {
+  return s.size() >= w ? s + " " : s + std::string(w - s.size(), ' ');
+}
+
+nlohmann::json JsonNum(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); }
+
+std::string KeyLabel(const std::string& k) { return k == "dF" ? "dF=Fs-Fc" : k; }
+
+std::string UtcNow() {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+const char* LossName(RobustLoss l) {
+  switch (l) {
+    case RobustLoss::kHuber:
+      return "huber";
+    case RobustLoss::kCauchy:
+      return "cauchy";
+    default:
+      return "none";
+  }
+}
+
+void LogTable(std::ostringstream& os, const std::vector<LogFitStats>& logs) {
+  os << "  " << Pad("log", 34) << Pad("samples", 9) << Pad("fit %", 10) << Pad("fit % (segments)", 18)
+     << Pad("RMS [m]", 12) << Pad("RMS seg. [m]", 13) << "max y defect [m]\n";
+  for (const auto& l : logs) {
+    os << "  " << Pad(l.path.empty() ? "(in memory)" : l.path, 34) << Pad(std::to_string(l.samples), 9)
+       << Pad(Num(l.fit_percent, 6), 10) << Pad(Num(l.fit_percent_ms, 6), 18) << Pad(Num(l.rms, 3), 12)
+       << Pad(Num(l.rms_ms, 3), 13) << Num(l.max_defect_y, 3) << "\n";
+    if (!l.message.empty()) os << "    " << l.message << "\n";
+  }
+}
+
+nlohmann::json LogJson(const LogFitStats& l) {
+  nlohmann::json j;
+  j["file"] = l.path;
+  j["sha256"] = l.sha256;
+  j["samples"] = l.samples;
+  j["duration_s"] = l.duration;
+  j["fit_percent"] = JsonNum(l.fit_percent);
+  j["fit_percent_segments"] = JsonNum(l.fit_percent_ms);
+  j["rms_m"] = JsonNum(l.rms);
+  j["rms_segments_m"] = JsonNum(l.rms_ms);
+  j["max_continuity_defect_y_m"] = JsonNum(l.max_defect_y);
+  if (!l.message.empty()) j["message"] = l.message;
+  return j;
+}
+
+}  // namespace
+
+std::string FormatFitReport(const FitResult& r) {
+  std::ostringstream os;
+  os << "fit: " << (r.ok ? "ok" : "FAILED") << ": " << r.message << "\n";
+  os << "  free set: ";
+  for (std::size_t i = 0; i < r.free.size(); ++i) os << (i ? ", " : "") << KeyLabel(r.free[i]);
+  os << "\n  cost " << Num(r.cost) << " (½Σr², r in units of " << Num(r.options.y_scale)
+     << " m), residual sigma " << Num(r.sigma_hat, 4) << " m, " << r.iterations << " iterations, "
+     << Num(r.seconds, 4) << " s (" << Num(r.iterations > 0 ? r.seconds / r.iterations : 0.0, 3)
+     << " s/iteration)\n";
+  os << "  termination: " << r.termination << "\n";
+  if (!r.estimates.empty()) {
+    os << "\n  " << Pad("parameter", 11) << Pad("initial", 14) << Pad("estimate", 14) << Pad("std. error", 12)
+       << Pad("95 % interval", 30) << "note\n";
+    for (const auto& e : r.estimates) {
+      std::string note;
+      if (!e.at_bound.empty()) {
+        note.append("AT ").append(e.at_bound).append(" BOUND");
+        if (!e.note.empty()) note.append("; ");
+      }
+      note.append(e.note);
+      std::string ci = "n/a";
+      if (std::isfinite(e.ci_lower)) {
+        ci = "[";
+        ci.append(Num(e.ci_lower, 5)).append(", ").append(Num(e.ci_upper, 5)).append("]");
+      }
+      os << "  " << Pad(KeyLabel(e.key), 11) << Pad(Num(e.initial, 7), 14) << Pad(Num(e.value, 7), 14)
+         << Pad(Num(e.std_error, 3), 12) << Pad(ci, 30) << note << "\n";
+    }
+    os << "  covariance: " << r.covariance_note << "\n";
+  }
+  if (!r.undetermined.empty()) {
+    os << "  NOT DETERMINED by these logs:";
+    for (const auto& e : r.estimates) {
+      if (!e.determined) os << "\n    " << KeyLabel(e.key) << ": " << e.note;
+    }
+    os << "\n";
+  }
+  bool any_bound = false;
+  for (const auto& e : r.estimates) any_bound = any_bound || !e.at_bound.empty();
+  os << "  parameters at a bound: ";
+  if (!any_bound) os << "none";
+  for (const auto& e : r.estimates) {
+    if (!e.at_bound.empty()) os << KeyLabel(e.key) << " (" << e.at_bound << ") ";
+  }
+  os << "\n";
+  if (!r.correlation.empty()) {
+    os << "\n  correlation:\n  " << Pad("", 10);
+    for (const auto& k : r.free) os << Pad(k, 8);
+    os << "\n";
+    for (std::size_t i = 0; i < r.free.size(); ++i) {
+      os << "  " << Pad(r.free[i], 10);
+      for (std::size_t j = 0; j < r.free.size(); ++j) {
+        const double c = r.correlation[i][j];
+        char buf[16];
+        if (std::isfinite(c)) {
+          std::snprintf(buf, sizeof buf, "%+.3f", c);
+        } else {
+          std::snprintf(buf, sizeof buf, "  n/a");
+        }
+        os << Pad(buf, 8);
+      }
+      os << "\n";
+    }
+  }
+  if (!r.stages.empty()) {
+    os << "\n  stages:\n";
+    for (const auto& s : r.stages) {
+      os << "    " << Pad(s.name, 26) << Pad(std::to_string(s.iterations) + " it", 8) << "cost "
+         << Pad(Num(s.initial_cost), 13) << "-> " << Pad(Num(s.final_cost), 13) << Num(s.seconds, 3) << " s  "
+         << s.termination << "\n";
+    }
+  }
+  if (r.pole_swap_tried) {
+    os << "  pole-swap restart: primary cost " << Num(r.primary_cost) << ", swapped cost "
+       << Num(r.pole_swap_cost) << " -> " << (r.pole_swap_taken ? "swapped solution taken" : "primary kept")
+       << (r.pole_swap_ambiguous ? " (AMBIGUOUS: not significantly different)" : "") << "\n";
+  }
+  if (!r.logs.empty()) {
+    os << "\n  logs (fit % = 100·(1 − ‖y − ŷ‖/‖y − mean y‖); ŷ = free-run replay from the fitted initial "
+          "state):\n";
+    LogTable(os, r.logs);
+  }
+  if (!r.validation.empty()) {
+    os << "\n  validation (parameters fixed; only the initial state and segment states fitted):\n";
+    LogTable(os, r.validation);
+  }
+  if (!r.warnings.empty()) {
+    os << "\n  warnings:\n";
+    for (const auto& w : r.warnings) os << "    " << w << "\n";
+  }
+  return os.str();
+}
+
+nlohmann::json FitSectionJson(const FitResult& r, const std::string& tool) {
+  nlohmann::json j;
+  j["tool"] = tool;
+  j["ceres_version"] = CERES_VERSION_STRING;
+  j["date"] = UtcNow();
+  j["ok"] = r.ok;
+  j["message"] = r.message;
+  j["free"] = r.free;
+  nlohmann::json est = nlohmann::json::object(), se = nlohmann::json::object(),
+                 params = nlohmann::json::object();
+  for (const auto& e : r.estimates) {
+    est[e.key] = e.value;
+    se[e.key] = JsonNum(e.std_error);
+    nlohmann::json p;
+    p["initial"] = e.initial;
+    p["value"] = e.value;
+    p["std_error"] = JsonNum(e.std_error);
+    p["ci95"] =
+        std::isfinite(e.ci_lower) ? nlohmann::json::array({e.ci_lower, e.ci_upper}) : nlohmann::json(nullptr);
+    p["at_bound"] = e.at_bound.empty() ? nlohmann::json(nullptr) : nlohmann::json(e.at_bound);
+    p["determined"] = e.determined;
+    if (!e.note.empty()) p["note"] = e.note;
+    params[e.key] = p;
+  }
+  j["estimates"] = est;
+  j["standard_errors"] = se;
+  j["parameters"] = params;
+  j["undetermined"] = r.undetermined;
+  nlohmann::json corr = nlohmann::json::array();
+  for (const auto& row : r.correlation) {
+    nlohmann::json jr = nlohmann::json::array();
+    for (double c : row) jr.push_back(JsonNum(c));
+    corr.push_back(jr);
+  }
+  j["correlation"] = {{"keys", r.free}, {"matrix", corr}};
+  j["covariance"] = r.covariance_note;
+  j["cost"] = JsonNum(r.cost);
+  j["residual_sigma_m"] = JsonNum(r.sigma_hat);
+  j["iterations"] = r.iterations;
+  j["seconds"] = r.seconds;
+  j["seconds_per_iteration"] = r.iterations > 0 ? r.seconds / r.iterations : 0.0;
+  j["termination"] = r.termination;
+  nlohmann::json logs = nlohmann::json::array();
+  for (const auto& l : r.logs) logs.push_back(LogJson(l));
+  j["logs"] = logs;
+  nlohmann::json val = nlohmann::json::array();
+  for (const auto& l : r.validation) val.push_back(LogJson(l));
+  j["validation"] = val;
+  nlohmann::json stages = nlohmann::json::array();
+  for (const auto& s : r.stages) {
+    stages.push_back({{"name", s.name},
+                      {"free", s.keys},
+                      {"iterations", s.iterations},
+                      {"initial_cost", JsonNum(s.initial_cost)},
+                      {"final_cost", JsonNum(s.final_cost)},
+                      {"seconds", s.seconds},
+                      {"termination", s.termination}});
+  }
+  j["stages"] = stages;
+  j["pole_swap"] = {{"tried", r.pole_swap_tried},
+                    {"taken", r.pole_swap_taken},
+                    {"ambiguous", r.pole_swap_ambiguous},
+                    {"primary_cost", JsonNum(r.primary_cost)},
+                    {"swapped_cost", JsonNum(r.pole_swap_cost)}};
+  const FitOptions& o = r.options;
+  j["options"] = {{"segment_length_s", o.segment_length},
+                  {"decimation", o.decimation},
+                  {"loss", LossName(o.loss)},
+                  {"loss_scale_m", o.loss_scale},
+                  {"y_scale_m", o.y_scale},
+                  {"continuity_weight", o.continuity_weight},
+                  {"initial_state", o.initial_state == InitialState::kRest ? "rest" : "free"},
+                  {"strategy", o.strategy == FitStrategy::kStaged ? "staged" : "direct"},
+                  {"pole_swap_restart", o.pole_swap_restart},
+                  {"max_step_s", o.sim.max_step},
+                  {"derivatives", o.numeric_diff ? "numeric (central)" : "automatic (ceres::Jet)"},
+                  {"threads", o.num_threads}};
+  j["warnings"] = r.warnings;
+  return j;
+}
+
+}  // namespace pneutune

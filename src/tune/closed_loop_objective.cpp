@@ -1,0 +1,105 @@
+#include "pneutune/tune/closed_loop_objective.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "pneutune/io/error.h"
+#include "pneutune/io/json_fields.h"
+#include "pneutune/sim/closed_loop.h"
+#include "pneutune/tune/gain_map.h"
+
+namespace pneutune::tune {
+namespace {
+constexpr double kRefStep = 1e-3;  // [m] normalization step and envelope-depth scale
+}
+
+void ObjectiveOptions::Validate() const {
+  if (!(failure_cost > 0.0) || !std::isfinite(failure_cost)) {
+    throw InputError("objective: failure cost: expected a finite number > 0, got " +
+                     FormatDouble(failure_cost));
+  }
+  if (!std::isfinite(max_saturation_s) || !std::isfinite(max_chattering_V_per_s)) {
+    throw InputError("objective: constraint limits must be finite");
+  }
+}
+
+std::vector<std::string> ConstraintNames() { return {"envelope", "saturation", "chattering"}; }
+
+ScenarioRunner ClosedLoopRunner(const ScenarioSet& set, const PlantParams<double>& model,
+                                const Experiment& base) {
+  return [&set, model, base](const ControllerSpec& spec, const Scenario& s) {
+    Experiment exp = base;
+    exp.step = s.step;
+    exp.seed = s.noise_seed;
+    return RunClosedLoop(set.plants[s.plant], model, spec, exp).metrics;
+  };
+}
+
+ClosedLoopObjective::ClosedLoopObjective(const DecisionSpace& space, const ControllerSpec& base,
+                                         const ScenarioSet& set, ScenarioRunner runner,
+                                         const ObjectiveOptions& options, double run_duration_s,
+                                         ThreadPool* pool)
+    : space_(space),
+      base_(base),
+      set_(set),
+      runner_(std::move(runner)),
+      options_(options),
+      duration_(run_duration_s),
+      pool_(pool) {
+  options_.Validate();
+}
+
+ControllerSpec ClosedLoopObjective::SpecAt(const std::vector<double>& u) const {
+  return WithGains(base_, space_.Decode(u));
+}
+
+ClosedLoopObjective::Detail ClosedLoopObjective::EvaluateSpec(const ControllerSpec& spec) const {
+  Detail d;
+  d.spec = spec;
+  const std::size_t n = set_.scenarios.size();
+  d.metrics.resize(n);
+  auto run = [&](std::size_t i) { d.metrics[i] = runner_(d.spec, set_.scenarios[i]); };
+  if (pool_) {
+    pool_->ParallelFor(n, run);
+  } else {
+    for (std::size_t i = 0; i < n; ++i) run(i);
+  }
+
+  const bool ppc = spec.kind() == ControllerKind::kPpcSmc;
+  const double fail = 10.0 * options_.failure_cost;
+  double cost = 0.0, env_count = 0.0, env_depth = 0.0, sat = 0.0, chat = 0.0;
+  d.costs.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {  // fixed order: bit-identical for any thread count
+    const Metrics& m = d.metrics[i];
+    const double scale = options_.normalize_by_step ? kRefStep / std::abs(set_.scenarios[i].step) : 1.0;
+    const bool bad = m.diverged || !std::isfinite(m.itae_m_s2) || !std::isfinite(m.time_in_saturation_s) ||
+                     !std::isfinite(m.chattering_V) || !std::isfinite(m.envelope_min_margin_m);
+    double c = bad ? fail : m.itae_m_s2 * scale;
+    if (!(c <= fail)) c = fail;  // also catches a huge but finite ITAE
+    d.costs[i] = c;
+    cost = options_.aggregate == Aggregate::kSum ? cost + c : std::max(cost, c);
+    if (bad) {
+      env_count += 1.0;
+      continue;
+    }
+    if (ppc && (m.envelope_violated || m.diverged)) {
+      env_count += 1.0;
+      env_depth += std::max(0.0, -m.envelope_min_margin_m) / kRefStep;
+    }
+    sat = std::max(sat, m.time_in_saturation_s);
+    chat = std::max(chat, m.chattering_V / duration_);
+  }
+  d.eval.cost = cost;
+  d.eval.constraints.assign(3, -1.0);
+  if (options_.envelope_constraint && (ppc || env_count > 0)) {
+    // Diverged runs count for every controller; the envelope itself only exists for ppc-smc.
+    d.eval.constraints[0] = env_count > 0 ? env_count / static_cast<double>(n) + env_depth : -1.0;
+  }
+  if (options_.max_saturation_s > 0) d.eval.constraints[1] = sat / options_.max_saturation_s - 1.0;
+  if (options_.max_chattering_V_per_s > 0)
+    d.eval.constraints[2] = chat / options_.max_chattering_V_per_s - 1.0;
+  for (double& g : d.eval.constraints) g = std::min(g, 1e6);  // finite, bounded
+  return d;
+}
+
+}  // namespace pneutune::tune

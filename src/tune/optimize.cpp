@@ -1,0 +1,446 @@
+#include "pneutune/tune/optimize.h"
+
+#include <nlopt.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <exception>
+#include <mutex>
+#include <sstream>
+
+#include "pneutune/io/error.h"
+#include "pneutune/tune/stop_signal.h"
+
+namespace pneutune::tune {
+namespace {
+
+const std::vector<std::string> kGlobal = {
+    "GN_CRS2_LM",     "GN_ISRES",         "GN_DIRECT", "GN_DIRECT_L", "GN_DIRECT_L_RAND",
+    "GN_ORIG_DIRECT", "GN_ORIG_DIRECT_L", "GN_MLSL",   "GN_MLSL_LDS", "GN_ESCH",
+    "GN_AGS"};
+const std::vector<std::string> kLocal = {"LN_BOBYQA",     "LN_SBPLX",        "LN_COBYLA",
+                                         "LN_NELDERMEAD", "LN_NEWUOA_BOUND", "LN_PRAXIS"};
+
+bool Contains(const std::vector<std::string>& v, const std::string& s) {
+  return std::find(v.begin(), v.end(), s) != v.end();
+}
+
+std::string Join(const std::vector<std::string>& v) {
+  std::string out;
+  for (const auto& s : v) out += (out.empty() ? "" : ", ") + s;
+  return out;
+}
+
+nlopt_algorithm AlgorithmOf(const std::string& name) {
+  const nlopt_algorithm a = nlopt_algorithm_from_string(name.c_str());
+  return a;
+}
+
+// NLopt's RNG (CRS2, ISRES, MLSL, ESCH, PRAXIS) is a process global: one run at a time.
+std::mutex& NloptMutex() {
+  static std::mutex m;
+  return m;
+}
+
+// RAII for nlopt_opt.
+struct Opt {
+  nlopt_opt o = nullptr;
+  explicit Opt(nlopt_opt x) : o(x) {}
+  ~Opt() {
+    if (o) nlopt_destroy(o);
+  }
+  Opt(const Opt&) = delete;
+  Opt& operator=(const Opt&) = delete;
+};
+
+double Sanitize(double v) { return std::isfinite(v) ? v : kNonFinitePenalty; }
+
+class Runner {
+ public:
+  Runner(const Problem& problem, const OptimizeOptions& options)
+      : problem_(problem), options_(options), start_(Clock::now()), last_progress_(start_) {}
+
+  using Clock = std::chrono::steady_clock;
+
+  double Elapsed() const { return std::chrono::duration<double>(Clock::now() - start_).count(); }
+
+  // --- called through NLopt ---------------------------------------------------------------
+  // Evaluates x outside NLopt (the start point); no stage is running.
+  void EvaluateOutside(const std::vector<double>& x) {
+    stage_ = "start";
+    opt_ = nullptr;
+    have_last_ = false;
+    Evaluate(x.data());
+  }
+
+  double Objective(const double* x) {
+    const Evaluation* e = Evaluate(x);
+    if (!e) return best_valid_ ? best_penalized_ : kNonFinitePenalty;
+    return use_nlopt_constraints_ ? e->cost : Penalized(*e);
+  }
+
+  void Constraints(unsigned m, double* result, const double* x) {
+    const Evaluation* e = Evaluate(x);
+    for (unsigned i = 0; i < m; ++i) result[i] = e ? e->constraints[i] : 0.0;
+  }
+
+  // --- stage control ------------------------------------------------------------------------
+  void BeginStage(const std::string& name, nlopt_opt opt, bool nlopt_constraints) {
+    stage_ = name;
+    opt_ = opt;
+    stage_evals_ = 0;
+    use_nlopt_constraints_ = nlopt_constraints;
+    have_last_ = false;
+  }
+  std::size_t stage_evaluations() const { return stage_evals_; }
+  bool interrupted() const { return interrupted_; }
+  std::exception_ptr error() const { return error_; }
+
+  void Resume(const CheckpointState& s) {
+    evaluations_ = s.evaluations;
+    // The resumed point is re-evaluated by the local stage's first call; seed the best with it
+    // so an interruption before that still returns it.
+    best_x_ = s.best_x;
+    best_.cost = s.best_cost;
+    best_.constraints.assign(problem_.num_constraints, s.best_feasible ? 0.0 : 1.0);
+    best_penalized_ = s.best_penalized;
+    best_feasible_ = s.best_feasible;
+    best_valid_ = true;
+    placeholder_ = true;
+  }
+
+  bool has_best() const { return best_valid_; }
+  const std::vector<double>& best_x() const { return best_x_; }
+  const Evaluation& best() const { return best_; }
+  double best_penalized() const { return best_penalized_; }
+  bool best_feasible() const { return best_feasible_; }
+  std::size_t evaluations() const { return evaluations_; }
+  const std::string& stage() const { return stage_; }
+
+  CheckpointState State(const std::string& stage) const {
+    CheckpointState s;
+    s.stage = stage;
+    s.evaluations = evaluations_;
+    s.best_x = best_x_;
+    s.best_cost = best_.cost;
+    s.best_penalized = best_penalized_;
+    s.best_feasible = best_feasible_;
+    return s;
+  }
+
+  void ReportProgress() {
+    if (!options_.progress) return;
+    ProgressInfo p;
+    p.stage = stage_;
+    p.evaluations = evaluations_;
+    p.stage_evaluations = stage_evals_;
+    p.best_cost = best_.cost;
+    p.best_feasible = best_feasible_;
+    p.elapsed_s = Elapsed();
+    p.rate = p.elapsed_s > 0 ? static_cast<double>(call_evals_) / p.elapsed_s : 0.0;
+    options_.progress(p);
+  }
+
+  double Penalized(const Evaluation& e) const {
+    double pen = 0.0;
+    for (double g : e.constraints) pen += std::max(0.0, g);
+    return e.cost + options_.penalty_weight * pen;
+  }
+
+ private:
+  static bool Feasible(const Evaluation& e) {
+    for (double g : e.constraints) {
+      if (g > 0.0) return false;
+    }
+    return true;
+  }
+
+  // Returns the evaluation at x (cached if x repeats), or nullptr when stopping.
+  const Evaluation* Evaluate(const double* x) {
+    const std::size_t n = problem_.lower.size();
+    if (have_last_ && std::equal(x, x + n, last_x_.begin())) return &last_;
+    if (error_ || StopRequested()) {
+      interrupted_ = interrupted_ || StopRequested();
+      if (opt_) nlopt_force_stop(opt_);
+      return nullptr;
+    }
+    last_x_.assign(x, x + n);
+    try {
+      last_ = problem_.objective(last_x_);
+    } catch (...) {
+      error_ = std::current_exception();
+      if (opt_) nlopt_force_stop(opt_);
+      return nullptr;
+    }
+    last_.cost = Sanitize(last_.cost);
+    last_.constraints.resize(problem_.num_constraints, 0.0);
+    for (double& g : last_.constraints) g = Sanitize(g);
+    have_last_ = true;
+    ++evaluations_;
+    ++stage_evals_;
+    ++call_evals_;
+
+    const bool feasible = Feasible(last_);
+    const double pen = Penalized(last_);
+    // Feasible points beat infeasible ones; among equals the lower (penalized) cost wins.
+    const bool better =
+        !best_valid_ || (placeholder_ && last_x_ == best_x_) || (feasible && !best_feasible_) ||
+        (feasible == best_feasible_ && (feasible ? last_.cost < best_.cost : pen < best_penalized_));
+    if (better) {
+      best_valid_ = true;
+      best_x_ = last_x_;
+      best_ = last_;
+      best_penalized_ = pen;
+      best_feasible_ = feasible;
+      placeholder_ = false;
+    }
+
+    if (options_.checkpoint && options_.checkpoint_every > 0 &&
+        evaluations_ % options_.checkpoint_every == 0) {
+      options_.checkpoint(State(stage_));
+    }
+    const auto now = Clock::now();
+    if (std::chrono::duration<double>(now - last_progress_).count() >= options_.progress_interval_s) {
+      last_progress_ = now;
+      ReportProgress();
+    }
+    return &last_;
+  }
+
+  const Problem& problem_;
+  const OptimizeOptions& options_;
+  Clock::time_point start_, last_progress_;
+  std::string stage_;
+  nlopt_opt opt_ = nullptr;
+  bool use_nlopt_constraints_ = false;
+  std::vector<double> last_x_;
+  Evaluation last_;
+  bool have_last_ = false;
+  std::size_t evaluations_ = 0, stage_evals_ = 0, call_evals_ = 0;
+  bool best_valid_ = false, best_feasible_ = false;
+  std::vector<double> best_x_;
+  Evaluation best_;
+  double best_penalized_ = 0.0;
+  bool interrupted_ = false;
+  bool placeholder_ = false;  // best_ holds a resumed checkpoint, not an evaluation yet
+  std::exception_ptr error_;
+};
+
+extern "C" double ObjectiveThunk(unsigned, const double* x, double* grad, void* data) {
+  (void)grad;  // derivative-free algorithms only (Validate rejects the others)
+  return static_cast<Runner*>(data)->Objective(x);
+}
+
+extern "C" void ConstraintThunk(unsigned m, double* result, unsigned, const double* x, double* grad,
+                                void* data) {
+  (void)grad;
+  static_cast<Runner*>(data)->Constraints(m, result, x);
+}
+
+bool UseNloptConstraints(const std::string& algorithm, const Problem& problem, ConstraintMode mode) {
+  if (problem.num_constraints == 0 || mode == ConstraintMode::kPenalty) return false;
+  return SupportsInequalityConstraints(algorithm);
+}
+
+void ValidateAlgorithm(const std::string& what, const std::string& name,
+                       const std::vector<std::string>& allowed) {
+  if (!Contains(allowed, name)) {
+    throw InputError(what + ": expected one of " + Join(allowed) + " or none, got '" + name + "'");
+  }
+}
+
+// Runs one NLopt stage from x (in/out). Returns NLopt's result.
+nlopt_result RunStage(Runner& runner, const Problem& problem, const OptimizeOptions& options,
+                      const std::string& stage, const std::string& algorithm, std::size_t budget,
+                      double time_left, std::vector<double>& x, bool& nlopt_constraints) {
+  const unsigned n = static_cast<unsigned>(problem.lower.size());
+  Opt opt(nlopt_create(AlgorithmOf(algorithm), n));
+  if (!opt.o) throw InputError(stage + " algorithm " + algorithm + ": NLopt could not create it");
+  nlopt_set_lower_bounds(opt.o, problem.lower.data());
+  nlopt_set_upper_bounds(opt.o, problem.upper.data());
+  nlopt_set_maxeval(opt.o, static_cast<int>(budget));
+  if (time_left > 0.0) nlopt_set_maxtime(opt.o, time_left);
+  nlopt_set_min_objective(opt.o, ObjectiveThunk, &runner);
+  nlopt_constraints = UseNloptConstraints(algorithm, problem, options.constraints);
+  if (nlopt_constraints) {
+    const std::vector<double> tol(problem.num_constraints, 0.0);
+    nlopt_add_inequality_mconstraint(opt.o, static_cast<unsigned>(problem.num_constraints), ConstraintThunk,
+                                     &runner, tol.data());
+  }
+  if (options.population > 0) nlopt_set_population(opt.o, static_cast<unsigned>(options.population));
+
+  Opt local(nullptr);
+  if (stage == "local") {
+    std::vector<double> dx(n);
+    for (unsigned i = 0; i < n; ++i)
+      dx[i] = options.local_initial_step * (problem.upper[i] - problem.lower[i]);
+    nlopt_set_initial_step(opt.o, dx.data());
+    if (options.local_xtol_rel > 0) nlopt_set_xtol_rel(opt.o, options.local_xtol_rel);
+    if (options.local_ftol_rel > 0) nlopt_set_ftol_rel(opt.o, options.local_ftol_rel);
+  } else if (algorithm == "GN_MLSL" || algorithm == "GN_MLSL_LDS") {
+    local.o = nlopt_create(AlgorithmOf(options.mlsl_local_algorithm), n);
+    nlopt_set_xtol_rel(local.o, 1e-4);
+    nlopt_set_maxeval(local.o, static_cast<int>(std::max<std::size_t>(20, budget / 10)));
+    nlopt_set_local_optimizer(opt.o, local.o);
+  }
+
+  for (unsigned i = 0; i < n; ++i) x[i] = std::clamp(x[i], problem.lower[i], problem.upper[i]);
+  runner.BeginStage(stage, opt.o, nlopt_constraints);
+  double f = 0.0;
+  return nlopt_optimize(opt.o, x.data(), &f);
+}
+
+std::string ResultName(nlopt_result r) {
+  const char* s = nlopt_result_to_string(r);
+  return s ? s : std::to_string(static_cast<int>(r));
+}
+
+}  // namespace
+
+std::vector<std::string> GlobalAlgorithmNames() { return kGlobal; }
+std::vector<std::string> LocalAlgorithmNames() { return kLocal; }
+
+bool SupportsInequalityConstraints(const std::string& a) {
+  return a == "GN_ISRES" || a == "LN_COBYLA" || a == "GN_ORIG_DIRECT" || a == "GN_ORIG_DIRECT_L";
+}
+
+std::string NloptVersion() {
+  int major = 0, minor = 0, bugfix = 0;
+  nlopt_version(&major, &minor, &bugfix);
+  return "nlopt " + std::to_string(major) + "." + std::to_string(minor) + "." + std::to_string(bugfix);
+}
+
+void Problem::Validate() const {
+  const std::size_t n = lower.size();
+  if (n == 0) throw InputError("tuning problem: expected at least one decision variable, got none");
+  if (upper.size() != n || x0.size() != n) {
+    throw InputError("tuning problem: bounds and start point have different sizes (" + std::to_string(n) +
+                     ", " + std::to_string(upper.size()) + ", " + std::to_string(x0.size()) + ")");
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!std::isfinite(lower[i]) || !std::isfinite(upper[i]) || !(lower[i] < upper[i])) {
+      throw InputError("tuning problem: variable " + std::to_string(i) +
+                       ": expected finite bounds lower < upper, got [" + std::to_string(lower[i]) + ", " +
+                       std::to_string(upper[i]) + "]");
+    }
+    if (!(x0[i] >= lower[i] && x0[i] <= upper[i])) {
+      throw InputError("tuning problem: variable " + std::to_string(i) + ": start " + std::to_string(x0[i]) +
+                       " outside [" + std::to_string(lower[i]) + ", " + std::to_string(upper[i]) + "]");
+    }
+  }
+  if (!objective) throw InputError("tuning problem: no objective");
+}
+
+void OptimizeOptions::Validate(std::size_t dimension) const {
+  if (global_algorithm != "none") ValidateAlgorithm("global algorithm", global_algorithm, kGlobal);
+  if (local_algorithm != "none") ValidateAlgorithm("local algorithm", local_algorithm, kLocal);
+  if (global_algorithm == "GN_MLSL" || global_algorithm == "GN_MLSL_LDS") {
+    ValidateAlgorithm("MLSL local algorithm", mlsl_local_algorithm, kLocal);
+  }
+  if (global_algorithm == "none" && local_algorithm == "none") {
+    throw InputError("optimizer: expected a global or a local algorithm, got none for both");
+  }
+  if (global_algorithm != "none" && global_evals == 0 && !resume) {
+    throw InputError("optimizer: global stage " + global_algorithm +
+                     ": expected an evaluation budget >= 1, got 0");
+  }
+  if (local_algorithm != "none" && local_evals == 0) {
+    throw InputError("optimizer: local stage " + local_algorithm +
+                     ": expected an evaluation budget >= 1, got 0");
+  }
+  if (global_evals > 1000000000 || local_evals > 1000000000) {
+    throw InputError("optimizer: expected evaluation budgets <= 1e9");
+  }
+  if (!(max_time_s >= 0.0) || !std::isfinite(max_time_s)) {
+    throw InputError("optimizer: max time: expected a finite number >= 0 s, got " +
+                     std::to_string(max_time_s));
+  }
+  if (!(local_initial_step > 0.0 && local_initial_step <= 1.0)) {
+    throw InputError("optimizer: local initial step: expected a fraction of the box in (0, 1], got " +
+                     std::to_string(local_initial_step));
+  }
+  if (!(local_xtol_rel >= 0.0) || !(local_ftol_rel >= 0.0)) {
+    throw InputError("optimizer: local tolerances: expected >= 0");
+  }
+  if (!(penalty_weight > 0.0) || !std::isfinite(penalty_weight)) {
+    throw InputError("optimizer: penalty weight: expected a finite number > 0, got " +
+                     std::to_string(penalty_weight));
+  }
+  if (!(progress_interval_s >= 0.0)) throw InputError("optimizer: progress interval: expected >= 0 s");
+  if (constraints == ConstraintMode::kNlopt) {
+    for (const auto& a : {global_algorithm, local_algorithm}) {
+      if (a != "none" && !SupportsInequalityConstraints(a)) {
+        throw InputError(
+            "optimizer: constraint mode nlopt: algorithm " + a +
+            " does not support inequality constraints (use GN_ISRES, GN_ORIG_DIRECT(_L), LN_COBYLA or "
+            "the penalty mode)");
+      }
+    }
+  }
+  if (resume && resume->best_x.size() != dimension) {
+    throw InputError("checkpoint: expected a best point with " + std::to_string(dimension) +
+                     " variables, got " + std::to_string(resume->best_x.size()));
+  }
+}
+
+OptimizeResult Optimize(const Problem& problem, const OptimizeOptions& options) {
+  problem.Validate();
+  options.Validate(problem.lower.size());
+  std::lock_guard<std::mutex> lock(NloptMutex());
+
+  Runner runner(problem, options);
+  OptimizeResult result;
+  std::vector<double> x = problem.x0;
+  const auto time_left = [&]() -> double {
+    if (options.max_time_s <= 0.0) return 0.0;
+    return std::max(1e-3, options.max_time_s - runner.Elapsed());
+  };
+  const auto out_of_time = [&] { return options.max_time_s > 0.0 && runner.Elapsed() >= options.max_time_s; };
+
+  auto run = [&](const std::string& stage, const std::string& algorithm, std::size_t budget,
+                 std::uint64_t seed) {
+    nlopt_srand(static_cast<unsigned long>(seed));
+    const double t0 = runner.Elapsed();
+    StageReport rep;
+    rep.name = stage;
+    rep.algorithm = algorithm;
+    const nlopt_result r =
+        RunStage(runner, problem, options, stage, algorithm, budget, time_left(), x, rep.nlopt_constraints);
+    rep.status = ResultName(r);
+    rep.evaluations = runner.stage_evaluations();
+    rep.best_cost = runner.has_best() ? runner.best().cost : 0.0;
+    rep.elapsed_s = runner.Elapsed() - t0;
+    result.stages.push_back(rep);
+    if (runner.error()) std::rethrow_exception(runner.error());
+    if (runner.has_best()) x = runner.best_x();
+  };
+
+  if (options.resume) {
+    runner.Resume(*options.resume);
+    x = options.resume->best_x;
+    result.resumed = true;
+  } else if (options.evaluate_start) {
+    runner.EvaluateOutside(x);
+    if (runner.error()) std::rethrow_exception(runner.error());
+  }
+  if (!options.resume && options.global_algorithm != "none" && !runner.interrupted()) {
+    run("global", options.global_algorithm, options.global_evals, options.seed);
+  }
+  if (options.local_algorithm != "none" && !runner.interrupted() && !out_of_time()) {
+    run("local", options.local_algorithm, options.local_evals, options.seed + 1);
+  }
+  runner.ReportProgress();
+
+  result.interrupted = runner.interrupted();
+  result.x = runner.has_best() ? runner.best_x() : x;
+  result.best = runner.best();
+  result.penalized = runner.best_penalized();
+  result.feasible = runner.best_feasible();
+  result.evaluations = runner.evaluations();
+  result.elapsed_s = runner.Elapsed();
+  if (options.checkpoint) options.checkpoint(runner.State(result.interrupted ? runner.stage() : "done"));
+  return result;
+}
+
+}  // namespace pneutune::tune

@@ -1,0 +1,34 @@
+#include "pneutune/tune/stop_signal.h"
+
+#include <atomic>
+#include <csignal>
+
+namespace pneutune::tune {
+namespace {
+// Lock-free atomics are async-signal-safe.
+std::atomic<int> g_stop_signal{0};
+static_assert(std::atomic<int>::is_always_lock_free);
+
+extern "C" void OnStopSignal(int sig) { g_stop_signal.store(sig, std::memory_order_relaxed); }
+}  // namespace
+
+void InstallStopSignalHandlers() {
+  struct sigaction sa {};
+  sa.sa_handler = OnStopSignal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_RESETHAND;
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+void RemoveStopSignalHandlers() {
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+}
+
+bool StopRequested() { return g_stop_signal.load(std::memory_order_relaxed) != 0; }
+int StopSignal() { return g_stop_signal.load(std::memory_order_relaxed); }
+void RequestStop() { g_stop_signal.store(-1, std::memory_order_relaxed); }
+void ClearStop() { g_stop_signal.store(0, std::memory_order_relaxed); }
+
+}  // namespace pneutune::tune

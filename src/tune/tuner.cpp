@@ -1,0 +1,283 @@
+#include "pneutune/tune/tuner.h"
+
+#include <algorithm>
+#include <cmath>
+#include <ctime>
+#include <filesystem>
+#include <sstream>
+
+#include "pneutune/io/error.h"
+#include "pneutune/io/json_fields.h"
+#include "pneutune/tune/checkpoint.h"
+#include "pneutune/tune/gain_map.h"
+#include "pneutune/tune/thread_pool.h"
+
+namespace pneutune::tune {
+namespace {
+
+const char* AggregateName(Aggregate a) { return a == Aggregate::kSum ? "sum" : "max"; }
+
+const char* ConstraintModeName(ConstraintMode m) {
+  switch (m) {
+    case ConstraintMode::kAuto:
+      return "auto";
+    case ConstraintMode::kPenalty:
+      return "penalty";
+    case ConstraintMode::kNlopt:
+      return "nlopt";
+  }
+  return "?";
+}
+
+nlohmann::json GainsJson(const ControllerSpec& spec) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& [k, v] : NumericGains(spec)) j[k] = v;
+  return j;
+}
+
+nlohmann::json ExperimentJson(const Experiment& e) {
+  return {{"dt_s", e.dt},
+          {"duration_s", e.duration},
+          {"step_time_s", e.step_time},
+          {"lvdt_noise_rms_m", e.lvdt_noise_rms},
+          {"lvdt_quantization_m", e.lvdt_quantization},
+          {"valve_noise_rms_V", e.valve_noise_rms},
+          {"settling_band", e.metrics.settling_band},
+          {"steady_window_s", e.metrics.steady_window}};
+}
+
+nlohmann::json ObjectiveJson(const ObjectiveOptions& o) {
+  return {{"metric", "itae"},
+          {"unit", o.normalize_by_step ? "m*s^2 per 1 mm of step" : "m*s^2"},
+          {"aggregate", AggregateName(o.aggregate)},
+          {"normalize_by_step", o.normalize_by_step},
+          {"max_saturation_s", o.max_saturation_s},
+          {"max_chattering_V_per_s", o.max_chattering_V_per_s},
+          {"envelope_constraint", o.envelope_constraint},
+          {"failure_cost_m_s2", o.failure_cost}};
+}
+
+nlohmann::json OptimizerJson(const OptimizeOptions& o) {
+  return {{"global", o.global_algorithm},
+          {"local", o.local_algorithm},
+          {"mlsl_local", o.mlsl_local_algorithm},
+          {"global_evals", o.global_evals},
+          {"local_evals", o.local_evals},
+          {"max_time_s", o.max_time_s},
+          {"population", o.population},
+          {"constraints", ConstraintModeName(o.constraints)},
+          {"local_initial_step", o.local_initial_step},
+          {"local_xtol_rel", o.local_xtol_rel},
+          {"seed", o.seed},
+          {"library", NloptVersion()}};
+}
+
+std::string ProblemText(const DecisionSpace& space, const ScenarioSet& set, const TuneOptions& o,
+                        const PlantParams<double>& plant, const PlantParams<double>& model) {
+  nlohmann::json j;
+  j["space"] = space.Describe();
+  j["scenarios"] = set.ToJson();
+  j["experiment"] = ExperimentJson(o.experiment);
+  j["objective"] = ObjectiveJson(o.objective);
+  nlohmann::json opt = OptimizerJson(o.optimizer);
+  opt.erase("max_time_s");
+  j["optimizer"] = opt;
+  std::vector<double> p, m;
+  for (std::size_t i = 0; i < kNumPlantParams; ++i) {
+    p.push_back(PlantParamRef(plant, i));
+    m.push_back(PlantParamRef(model, i));
+  }
+  j["plant"] = p;
+  j["model"] = m;
+  return j.dump();
+}
+
+}  // namespace
+
+Budget BudgetPreset(const std::string& name) {
+  if (name == "fast") return {900, 300};
+  if (name == "default") return {1800, 600};
+  if (name == "thorough") return {6000, 2000};
+  throw InputError("--budget: expected fast, default or thorough, got '" + name + "'");
+}
+
+std::string UtcNow() {
+  const std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+TuneResult Tune(const PlantParams<double>& plant, const PlantParams<double>& model,
+                const TuneOptions& options, const nlohmann::json& fit, const std::string& fit_source) {
+  const std::string controller(options.base.name());
+  if (const GainsProblem gp = CheckGains(options.base); !gp.ok()) {
+    throw InputError("start gains: " + gp.key + ": expected " + gp.expected + ", got " +
+                     (gp.got_text.empty() ? FormatDouble(gp.got) : gp.got_text));
+  }
+  if (const ExperimentProblem ep = CheckExperiment(options.experiment); !ep.ok()) {
+    throw InputError("experiment: " + ep.key + ": expected " + ep.expected + ", got " + FormatDouble(ep.got));
+  }
+  options.objective.Validate();
+
+  TuneResult r;
+  r.scenarios = MakeScenarios(plant, options.scenarios, fit, fit_source);
+  DecisionOptions dopt = options.decision;
+  dopt.step_pos_max = r.scenarios.StepPosMax();
+  dopt.step_neg_max = r.scenarios.StepNegMax();
+  r.space = DecisionSpace::Make(controller, NumericGains(options.base), dopt);
+  r.start = options.base;
+
+  const std::size_t n_scen = r.scenarios.scenarios.size();
+  r.threads = options.threads == 0 ? HardwareThreads() : options.threads;
+  r.threads = std::max<std::size_t>(1, std::min(r.threads, n_scen));
+  ThreadPool pool(r.threads);
+  const ClosedLoopObjective objective(r.space, options.base, r.scenarios,
+                                      ClosedLoopRunner(r.scenarios, model, options.experiment),
+                                      options.objective, options.experiment.duration, &pool);
+
+  Problem problem;
+  problem.lower.assign(r.space.size(), 0.0);
+  problem.upper.assign(r.space.size(), 1.0);
+  problem.x0 = r.space.Encode(NumericGains(options.base));
+  problem.num_constraints = objective.num_constraints();
+  problem.objective = [&objective](const std::vector<double>& u) { return objective(u); };
+
+  OptimizeOptions opt = options.optimizer;
+  opt.penalty_weight = objective.penalty_weight();
+  r.fingerprint = Fingerprint(ProblemText(r.space, r.scenarios, options, plant, model));
+  if (!options.checkpoint_path.empty()) {
+    if (options.resume && std::filesystem::exists(options.checkpoint_path)) {
+      const Checkpoint c = ReadCheckpoint(options.checkpoint_path);
+      if (c.fingerprint != r.fingerprint) {
+        throw InputError(
+            options.checkpoint_path + ": fingerprint: expected " + r.fingerprint + " (this problem), got " +
+            c.fingerprint +
+            ": the checkpoint was written for other options, plant or scenarios; delete it or use "
+            "another --checkpoint file");
+      }
+      if (c.state.best_x.size() != r.space.size()) {
+        throw InputError(options.checkpoint_path + ": best_x: expected " + std::to_string(r.space.size()) +
+                         " values, got " + std::to_string(c.state.best_x.size()));
+      }
+      opt.resume = c.state;
+    }
+    const std::string path = options.checkpoint_path;
+    const std::string fp = r.fingerprint;
+    const DecisionSpace& space = r.space;
+    const ControllerSpec base = options.base;
+    const std::uint64_t seed = opt.seed;
+    opt.checkpoint = [path, fp, &space, base, seed, controller](const CheckpointState& s) {
+      Checkpoint c;
+      c.fingerprint = fp;
+      c.state = s;
+      c.info = {{"controller", controller},
+                {"seed", seed},
+                {"best_gains", GainsJson(WithGains(base, space.Decode(s.best_x)))},
+                {"written", UtcNow()}};
+      WriteCheckpoint(path, c);
+    };
+    opt.checkpoint_every = options.checkpoint_every;
+  }
+
+  r.start_detail = objective.EvaluateSpec(options.base);
+  r.optimization = Optimize(problem, opt);
+  r.best_detail = objective.Evaluate(r.optimization.x);
+  r.best = r.best_detail.spec;
+  return r;
+}
+
+nlohmann::json ScenarioMetricsJson(const ScenarioSet& set, const ClosedLoopObjective::Detail& d) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (std::size_t i = 0; i < set.scenarios.size(); ++i) {
+    const Scenario& s = set.scenarios[i];
+    const Metrics& m = d.metrics[i];
+    rows.push_back({{"label", s.label},
+                    {"step_m", s.step},
+                    {"noise_seed", s.noise_seed},
+                    {"plant", set.plant_labels[s.plant]},
+                    {"cost", d.costs[i]},
+                    {"itae_m_s2", m.itae_m_s2},
+                    {"settling_time_s", m.settling_time_s},
+                    {"settled", m.settled},
+                    {"steady_state_error_m", m.steady_state_error_m},
+                    {"mae_m", m.mae_m},
+                    {"overshoot_m", m.overshoot_m},
+                    {"max_abs_u_V", m.max_abs_u_V},
+                    {"time_in_saturation_s", m.time_in_saturation_s},
+                    {"chattering_V", m.chattering_V},
+                    {"envelope_violated", m.envelope_violated},
+                    {"envelope_min_margin_m", m.envelope_min_margin_m},
+                    {"diverged", m.diverged}});
+  }
+  return rows;
+}
+
+nlohmann::json TuningSection(const TuneResult& r, const TuneOptions& options, const Provenance& p) {
+  nlohmann::json t;
+  t["objective"] = ObjectiveJson(options.objective);
+  nlohmann::json sc = r.scenarios.ToJson();
+  sc["variation"] = options.scenarios.variation.kind == VariationKind::kNone  ? "none"
+                    : options.scenarios.variation.kind == VariationKind::kBox ? "box"
+                                                                              : "fit";
+  if (options.scenarios.variation.kind == VariationKind::kBox) sc["box"] = options.scenarios.variation.box;
+  if (options.scenarios.variation.kind == VariationKind::kFit)
+    sc["fit_scale"] = options.scenarios.variation.fit_scale;
+  if (options.scenarios.variation.kind != VariationKind::kNone) {
+    sc["varied"] = options.scenarios.variation.params;
+    sc["plant_seed"] = options.scenarios.variation.seed;
+  }
+  t["scenarios"] = sc;
+  t["experiment"] = ExperimentJson(options.experiment);
+  t["optimizer"] = OptimizerJson(options.optimizer);
+  t["seed"] = options.optimizer.seed;
+  t["evaluations"] = r.optimization.evaluations;
+  nlohmann::json stages = nlohmann::json::array();
+  for (const auto& s : r.optimization.stages) {
+    stages.push_back({{"stage", s.name},
+                      {"algorithm", s.algorithm},
+                      {"evaluations", s.evaluations},
+                      {"status", s.status},
+                      {"nlopt_constraints", s.nlopt_constraints},
+                      {"best_cost", s.best_cost}});
+  }
+  t["stages"] = stages;
+  t["interrupted"] = r.optimization.interrupted;
+  t["resumed"] = r.optimization.resumed;
+  t["best_cost"] = r.best_detail.eval.cost;
+  t["feasible"] = r.optimization.feasible;
+  t["start_cost"] = r.start_detail.eval.cost;
+  t["start_gains"] = GainsJson(r.start);
+  nlohmann::json cons = nlohmann::json::object();
+  const auto names = ConstraintNames();
+  for (std::size_t i = 0; i < names.size(); ++i) cons[names[i]] = r.best_detail.eval.constraints[i];
+  t["constraints"] = cons;
+  nlohmann::json vars = nlohmann::json::array();
+  const std::vector<double> values = r.space.Values(r.optimization.x);
+  for (std::size_t i = 0; i < r.space.size(); ++i) {
+    const VarSpec& v = r.space.vars()[i];
+    vars.push_back({{"name", v.name},
+                    {"lower", v.lower},
+                    {"upper", v.upper},
+                    {"scale", v.scale == VarScale::kLog ? "log" : "linear"},
+                    {"unit", v.unit},
+                    {"value", values[i]},
+                    {"at_bound", r.optimization.x[i] <= 1e-6 || r.optimization.x[i] >= 1 - 1e-6}});
+  }
+  t["variables"] = vars;
+  t["per_scenario"] = ScenarioMetricsJson(r.scenarios, r.best_detail);
+  t["fingerprint"] = r.fingerprint;
+  t["plant_file"] = p.plant_path;
+  t["plant_sha256"] = p.plant_sha256;
+  t["model_file"] = p.model_path;
+  t["model_sha256"] = p.model_sha256;
+  if (!p.init_path.empty()) t["init_gains_file"] = p.init_path;
+  t["tool_version"] = p.tool_version;
+  t["date"] = p.date;
+  t["run"] = {{"threads", r.threads}, {"elapsed_s", r.optimization.elapsed_s}};
+  return t;
+}
+
+}  // namespace pneutune::tune

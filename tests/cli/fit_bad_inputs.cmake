@@ -1,0 +1,87 @@
+# Bad inputs to `pneutune-identify fit`: each must end with a clear one-line message and a non-zero
+# exit code (2 = bad input, 4 = the fit ran but explains nothing), never a crash or "internal
+# error", and must not leave an output file behind. The logs are generated here.
+cmake_minimum_required(VERSION 3.22)
+foreach(var IDENTIFY SRC WORK)
+  if(NOT DEFINED ${var})
+    message(FATAL_ERROR "fit_bad_inputs.cmake: -D${var}=... is required")
+  endif()
+endforeach()
+file(REMOVE_RECURSE "${WORK}")
+file(MAKE_DIRECTORY "${WORK}")
+set(plant "${SRC}/data/plants/paper-table2.json")
+set(good "${SRC}/tests/data/replay_step_10khz.csv")
+
+# u constant (no excitation), 400 rows.
+set(rows "t,u,y\n")
+foreach(k RANGE 399)
+  string(APPEND rows "${k}e-4,0.1,0.0\n")
+endforeach()
+file(WRITE "${WORK}/flat.csv" "${rows}")
+# Too short: 50 rows.
+set(rows "t,u,y\n")
+foreach(k RANGE 49)
+  string(APPEND rows "${k}e-4,0.${k},0.0\n")
+endforeach()
+file(WRITE "${WORK}/short.csv" "${rows}")
+# A log the model cannot follow: a 0.5 V drive pulse (which moves the stage by millimetres) and a
+# measured y that is a 0.5 mm sawtooth unrelated to it.
+set(rows "t,u,y\n")
+foreach(k RANGE 1999)
+  math(EXPR saw "(${k} % 200) * 25")
+  set(u 0)
+  if(k GREATER 200 AND k LESS 600)
+    set(u 0.5)
+  endif()
+  string(APPEND rows "${k}e-4,${u},${saw}e-7\n")
+endforeach()
+file(WRITE "${WORK}/unrelated.csv" "${rows}")
+
+set(failures "")
+# run_case(<name> <expected exit> <expected substring> <args...>)
+function(run_case name want_rc want_msg)
+  set(out_file "${WORK}/${name}-out.json")
+  execute_process(COMMAND "${IDENTIFY}" fit ${ARGN} --quiet RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  set(all "${out}${err}")
+  if(NOT rc EQUAL ${want_rc})
+    set(failures "${failures}\n${name}: exit ${rc}, expected ${want_rc}:\n${all}" PARENT_SCOPE)
+    return()
+  endif()
+  string(FIND "${all}" "${want_msg}" at)
+  if(at EQUAL -1)
+    set(failures "${failures}\n${name}: message lacks \"${want_msg}\":\n${all}" PARENT_SCOPE)
+    return()
+  endif()
+  if(all MATCHES "internal error")
+    set(failures "${failures}\n${name}: internal error:\n${all}" PARENT_SCOPE)
+  endif()
+  if(EXISTS "${out_file}")
+    set(failures "${failures}\n${name}: ${out_file} was written" PARENT_SCOPE)
+  endif()
+endfunction()
+
+run_case(free-unknown 2 "'bogus'" --plant "${plant}" --log "${good}" --free sigma2,bogus --out "${WORK}/free-unknown-out.json")
+run_case(free-hardware 2 "u_max" --plant "${plant}" --log "${good}" --free sigma2,u_max --out "${WORK}/free-hardware-out.json")
+run_case(bound-inverted 2 "lower < upper" --plant "${plant}" --log "${good}" --bound sigma2=300:100
+         --out "${WORK}/bound-inverted-out.json")
+run_case(bound-not-free 2 "not in the free set" --plant "${plant}" --log "${good}" --free sigma2 --bound Fc=0.1:1
+         --out "${WORK}/bound-not-free-out.json")
+run_case(bound-excludes-start 2 "outside its bounds" --plant "${plant}" --log "${good}" --free sigma2
+         --bound sigma2=200:300 --out "${WORK}/bound-excludes-start-out.json")
+run_case(bound-Fs 2 "bound dF instead" --plant "${plant}" --log "${good}" --bound Fs=0.4:0.5
+         --out "${WORK}/bound-Fs-out.json")
+run_case(loss-unknown 2 "--loss" --plant "${plant}" --log "${good}" --loss tukey --out "${WORK}/loss-unknown-out.json")
+run_case(segment-negative 2 "segment_length" --plant "${plant}" --log "${good}" --segment -1
+         --out "${WORK}/segment-negative-out.json")
+run_case(no-excitation 2 "no excitation" --plant "${plant}" --log "${WORK}/flat.csv" --out "${WORK}/no-excitation-out.json")
+run_case(too-short 2 "too short" --plant "${plant}" --log "${WORK}/short.csv" --out "${WORK}/too-short-out.json")
+run_case(missing-log 2 "missing.csv" --plant "${plant}" --log "${WORK}/missing.csv" --out "${WORK}/missing-log-out.json")
+run_case(overwrite-input 2 "" --plant "${plant}" --log "${WORK}/unrelated.csv" --out "${WORK}/unrelated.csv")
+run_case(cannot-follow 4 "does not follow" --plant "${plant}" --log "${WORK}/unrelated.csv" --free sigma2,K_air,u_bias
+         --out "${WORK}/cannot-follow-out.json")
+if(NOT EXISTS "${WORK}/unrelated.csv")
+  set(failures "${failures}\noverwrite-input: the input log was destroyed")
+endif()
+if(failures)
+  message(FATAL_ERROR "fit bad inputs:${failures}")
+endif()

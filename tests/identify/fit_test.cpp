@@ -1,0 +1,274 @@
+// Fit: options, bad logs, identifiability reporting, robust loss, decimation, validation, output.
+// Small problems (one or two 1.5 s logs, few free parameters) so the file runs in seconds; the
+// golden three-log fits are in fit_golden_test.cpp and fit_golden_closed_loop_test.cpp.
+
+#include "pneutune/identify/fit.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "pneutune/io/error.h"
+#include "synthetic_logs.h"
+
+namespace pneutune {
+namespace {
+
+using testing::GoldenTruth;
+using testing::OpenLoopLog;
+using testing::StepPulses;
+
+template <typename F>
+std::string ErrorOf(F&& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+// One 1.5 s, 10 kHz open-loop log: a +0.5 V drive pulse of 50 ms at t = 0.3 s, then probing pulses.
+LogData ShortLog(const PlantParams<double>& truth, unsigned seed, double amp = 0.5) {
+  auto profile = [amp](double t) {
+    if (t >= 0.3 && t < 0.35) return amp;
+    if (t >= 0.35 && t < 0.37) return -0.5 * amp;
+    if (t >= 0.8 && t < 0.9) return -0.1 * amp;
+    if (t >= 1.1 && t < 1.2) return 0.12 * amp;
+    return 0.0;
+  };
+  return OpenLoopLog(truth, profile, 1.5, 1e-4, 1e-6, seed, "short-" + std::to_string(seed));
+}
+
+// The starting plant: the truth with the free parameters reset to Table 2, so each test measures
+// the fit of those parameters alone and not the error of the ones held.
+PlantParams<double> InitFrom(const PlantParams<double>& truth, const std::vector<std::string>& free) {
+  PlantParams<double> init = truth;
+  const PlantParams<double> table2;
+  for (const auto& k : free)
+    SetFreeKeyValue(init, CanonicalFreeKey(k, "test"), FreeKeyValue(table2, CanonicalFreeKey(k, "test")));
+  return init;
+}
+
+FitOptions Quick(std::vector<std::string> free) {
+  FitOptions o;
+  o.free = std::move(free);
+  return o;
+}
+
+TEST(FitOptions, ValidateNamesTheOption) {
+  FitOptions o;
+  o.segment_length = -1;
+  EXPECT_NE(ErrorOf([&] { o.Validate(); }).find("segment_length"), std::string::npos);
+  o = FitOptions{};
+  o.decimation = 0;
+  EXPECT_NE(ErrorOf([&] { o.Validate(); }).find("decimation"), std::string::npos);
+  o = FitOptions{};
+  o.loss_scale = 0;
+  EXPECT_NE(ErrorOf([&] { o.Validate(); }).find("loss_scale"), std::string::npos);
+  o = FitOptions{};
+  o.free = {};
+  EXPECT_NE(ErrorOf([&] { o.Validate(); }).find("at least one"), std::string::npos);
+  o.free = {"sigma2", "bogus"};
+  EXPECT_NE(ErrorOf([&] { o.Validate(); }).find("'bogus'"), std::string::npos);
+  o.free = {"sigma2"};
+  o.bounds["Fc"] = {0.1, 1.0};
+  EXPECT_NE(ErrorOf([&] { o.Validate(); }).find("--bound Fc"), std::string::npos);
+  o = FitOptions{};
+  o.sim.max_step = 0;
+  EXPECT_NE(ErrorOf([&] { o.Validate(); }).find("max_step"), std::string::npos);
+}
+
+TEST(FitBadLogs, ClearMessagesNoCrash) {
+  const PlantParams<double> init;
+  const FitOptions o = Quick({"sigma2", "K_air"});
+  LogData flat = ShortLog(GoldenTruth(), 1);
+  std::fill(flat.u.begin(), flat.u.end(), 0.2);
+  flat.path = "flat.csv";
+  const std::string e1 = ErrorOf([&] { Fit({flat}, init, o); });
+  EXPECT_NE(e1.find("flat.csv"), std::string::npos) << e1;
+  EXPECT_NE(e1.find("no excitation"), std::string::npos) << e1;
+
+  LogData shorty = ShortLog(GoldenTruth(), 1);
+  shorty.t.resize(40);
+  shorty.u.resize(40);
+  shorty.y.resize(40);
+  EXPECT_NE(ErrorOf([&] { Fit({shorty}, init, o); }).find("too short"), std::string::npos);
+
+  // A 1 mV command never breaks the stage away (12 mV of u is Fs): y moves by far less than 10 µm.
+  LogData stuck = OpenLoopLog(
+      GoldenTruth(), [](double t) { return t > 0.5 ? 1e-3 : 0.0; }, 1.0, 1e-4, 0.0, 1);
+  EXPECT_NE(ErrorOf([&] { Fit({stuck}, init, o); }).find("does not move"), std::string::npos);
+
+  LogData nan = ShortLog(GoldenTruth(), 1);
+  nan.y[500] = std::nan("");
+  EXPECT_NE(ErrorOf([&] { Fit({nan}, init, o); }).find("not finite"), std::string::npos);
+  EXPECT_NE(ErrorOf([&] { Fit({}, init, o); }).find("no logs"), std::string::npos);
+}
+
+TEST(FitBadLogs, ModelThatCannotFollowFailsWithAMessage) {
+  // y is a 3 Hz sine unrelated to u (whose pulses would move the stage by millimetres): no
+  // parameter set explains it, so the free-run fit stays far below 50 % and the fit fails.
+  LogData log = ShortLog(GoldenTruth(), 2);
+  for (std::size_t k = 0; k < log.size(); ++k) log.y[k] = 2e-3 * std::sin(2 * M_PI * 3.0 * log.t[k]);
+  log.path = "unrelated.csv";
+  FitOptions o = Quick({"sigma2", "K_air", "u_bias"});
+  o.max_iterations = 30;
+  const FitResult r = Fit({log}, PlantParams<double>{}, o);
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.message.find("unrelated.csv"), std::string::npos) << r.message;
+  EXPECT_NE(r.message.find("does not follow"), std::string::npos) << r.message;
+  ASSERT_EQ(r.logs.size(), 1u);
+  EXPECT_LT(r.logs[0].fit_percent, 50.0);
+}
+
+TEST(FitBadLogs, DivergingStartIsReportedNotThrown) {
+  // K_air 1e4 times too large: 0.5 V drives the stage past the simulator's 100 m/s limit.
+  PlantParams<double> init;
+  init.valve.K_air = 4.2e8;
+  const FitResult r = Fit({ShortLog(GoldenTruth(), 3)}, init, Quick({"K_air"}));
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.message.find("cannot be simulated"), std::string::npos) << r.message;
+}
+
+TEST(FitIdentifiability, ForceScaleAmbiguityIsNamed) {
+  // S_d and K_air enter only as the product 4·S_d·K_air: freeing both leaves one direction the
+  // logs cannot see. The report must name them instead of failing.
+  const std::vector<std::string> free = {"sigma2", "S_d", "K_air"};
+  PlantParams<double> init = InitFrom(GoldenTruth(), free);
+  init.stage.S_d *= 1.2;  // start the product 4·S_d·K_air away from the truth too
+  const FitResult r = Fit({ShortLog(GoldenTruth(), 4)}, init, Quick(free));
+  ASSERT_TRUE(r.ok) << r.message;
+  auto find = [&](const std::string& k) {
+    for (const auto& e : r.estimates) {
+      if (e.key == k) return e;
+    }
+    return ParameterEstimate{};
+  };
+  EXPECT_FALSE(find("S_d").determined);
+  EXPECT_FALSE(find("K_air").determined);
+  EXPECT_TRUE(find("sigma2").determined);
+  EXPECT_NE(find("K_air").note.find("S_d"), std::string::npos) << find("K_air").note;
+  // The product is still fitted: 4·S_d·K_air of the truth (m is fixed, so the force scale is set).
+  const double prod = r.params.stage.S_d * r.params.valve.K_air;
+  // The product's relative standard error with 1 µm noise is ~1e-4 (K_air's in the golden fits):
+  // 1e-3 is 10 of them.
+  EXPECT_NEAR(prod / (198e-6 * 3.15e4), 1.0, 1e-3);
+  EXPECT_NE(FormatFitReport(r).find("NOT DETERMINED"), std::string::npos);
+}
+
+TEST(FitIdentifiability, StribeckVelocityWithoutStribeckDropIsNamed) {
+  // With Fs = Fc (ΔF fixed at 0) the Stribeck term vanishes and vs has no effect at all.
+  // (Only the film state h, which relaxes to h_ss = 0, couples vs to y at all.)
+  PlantParams<double> truth = GoldenTruth();
+  truth.friction.Fs = truth.friction.Fc;
+  const std::vector<std::string> free = {"sigma2", "K_air", "vs"};
+  PlantParams<double> init = InitFrom(truth, free);
+  const FitResult r = Fit({ShortLog(truth, 5)}, init, Quick(free));
+  ASSERT_TRUE(r.ok) << r.message;
+  ASSERT_EQ(r.undetermined, (std::vector<std::string>{"vs"}));
+  EXPECT_FALSE(r.estimates[2].note.empty());
+  // Either no standard error at all, or one larger than the parameter itself.
+  EXPECT_FALSE(r.estimates[2].std_error < r.estimates[2].value) << r.estimates[2].std_error;
+  EXPECT_TRUE(r.estimates[0].determined);
+  EXPECT_TRUE(std::isfinite(r.estimates[0].std_error));
+}
+
+TEST(FitRobustLoss, HuberResistsLvdtSpikes) {
+  // 30 spikes of +0.3 mm (LVDT glitches) on a log with 1 µm noise. The plain least-squares fit is
+  // pulled by them; the Huber fit (threshold 5 µm = 5 σ of the noise) is not.
+  const PlantParams<double> truth = GoldenTruth();
+  LogData log = ShortLog(truth, 6);
+  std::mt19937_64 rng(42);
+  std::uniform_int_distribution<std::size_t> pick(0, log.size() - 1);
+  for (int i = 0; i < 30; ++i) log.y[pick(rng)] += 3e-4;
+  const std::vector<std::string> free = {"sigma2", "K_air", "u_bias"};
+  const PlantParams<double> init = InitFrom(truth, free);
+  FitOptions plain = Quick(free);
+  FitOptions huber = plain;
+  huber.loss = RobustLoss::kHuber;
+  huber.loss_scale = 5e-6;
+  const FitResult a = Fit({log}, init, plain);
+  const FitResult b = Fit({log}, init, huber);
+  ASSERT_TRUE(b.ok) << b.message;
+  const double err_plain = std::abs(a.params.valve.u_bias - truth.valve.u_bias);
+  const double err_huber = std::abs(b.params.valve.u_bias - truth.valve.u_bias);
+  // With Huber, u_bias comes back to within 4 standard errors of the spike-free fit (its standard
+  // error with 1 µm noise is ~1e-6 V); the spikes move the plain fit by several times more.
+  EXPECT_LT(err_huber, 4.0 * b.estimates[2].std_error);
+  EXPECT_GT(err_plain, 3.0 * err_huber);
+}
+
+TEST(FitDecimation, EveryTenthSampleGivesTheSameEstimate) {
+  const PlantParams<double> truth = GoldenTruth();
+  const LogData log = ShortLog(truth, 7);
+  const std::vector<std::string> free = {"sigma2", "K_air", "T_air", "u_bias"};
+  FitOptions full = Quick(free);
+  FitOptions dec = full;
+  dec.decimation = 10;
+  const FitResult a = Fit({log}, InitFrom(truth, free), full);
+  const FitResult b = Fit({log}, InitFrom(truth, free), dec);
+  ASSERT_TRUE(a.ok && b.ok);
+  for (std::size_t i = 0; i < a.estimates.size(); ++i) {
+    // Decimation by 10 keeps 1/10 of the noise samples: standard errors grow by sqrt(10) ≈ 3.2,
+    // so the two estimates differ by a few standard errors of the decimated fit at most.
+    EXPECT_NEAR(a.estimates[i].value, b.estimates[i].value, 4.0 * b.estimates[i].std_error)
+        << a.estimates[i].key;
+    EXPECT_GT(b.estimates[i].std_error, 2.0 * a.estimates[i].std_error) << a.estimates[i].key;
+  }
+}
+
+TEST(FitValidation, HeldOutLogAndOutputSection) {
+  const PlantParams<double> truth = GoldenTruth();
+  const std::vector<std::string> free = {"sigma2", "K_air", "T_air", "Fc", "u_bias"};
+  const FitResult r = Fit({ShortLog(truth, 8), ShortLog(truth, 9, -0.4)}, InitFrom(truth, free), Quick(free));
+  ASSERT_TRUE(r.ok) << r.message;
+  for (const auto& l : r.logs) {
+    EXPECT_GT(l.fit_percent, 99.5);
+    EXPECT_LT(l.rms, 1.1e-6);  // the noise is 1 µm RMS; fitting 5 parameters barely lowers it
+  }
+  // A held-out log with a different drive: the fitted model explains it to the noise level.
+  const LogFitStats v = ScoreLog(ShortLog(truth, 10, 0.7), r.params, Quick({"sigma2"}));
+  EXPECT_TRUE(v.free_run_ok);
+  EXPECT_GT(v.fit_percent, 99.5);
+  EXPECT_LT(v.rms, 2e-6);  // 1 µm noise, a fitted model: RMS within 2 × the noise
+  const nlohmann::json j = FitSectionJson(r, "pneutune-identify test");
+  for (const char* key : {"free", "estimates", "standard_errors", "correlation", "logs", "termination",
+                          "date", "tool", "cost", "iterations", "undetermined"}) {
+    EXPECT_TRUE(j.contains(key)) << key;
+  }
+  EXPECT_EQ(j["free"].size(), 5u);
+  EXPECT_EQ(j["correlation"]["matrix"].size(), 5u);
+  EXPECT_NEAR(j["correlation"]["matrix"][1][1].get<double>(), 1.0, 1e-12);
+  const std::string report = FormatFitReport(r);
+  EXPECT_NE(report.find("95 % interval"), std::string::npos);
+  EXPECT_NE(report.find("correlation"), std::string::npos);
+}
+
+TEST(FitStages, FilmParametersGetTheirOwnLastStage) {
+  const std::vector<std::string> free = {"sigma2", "K_air", "vb"};
+  const FitResult r = Fit({ShortLog(GoldenTruth(), 11)}, InitFrom(GoldenTruth(), free), Quick(free));
+  ASSERT_TRUE(r.ok) << r.message;
+  std::vector<std::string> names;
+  for (const auto& s : r.stages) names.push_back(s.name);
+  ASSERT_GE(names.size(), 2u);
+  EXPECT_EQ(names[0], "1/2 valve+viscous+Coulomb");
+  EXPECT_EQ(names.back(), "2/2 +film");
+  // vb moves friction by at most Fs − Fc = 15 mN: the report must say whether it is seen; either
+  // way the stage ran and the determined parameters are at the truth (4 standard errors).
+  EXPECT_NEAR(r.params.friction.sigma2, 226.0, 4.0 * r.estimates[0].std_error);
+}
+
+TEST(FitPercent, Definition) {
+  const std::vector<double> y = {0.0, 1.0, 2.0, 3.0};
+  EXPECT_DOUBLE_EQ(FitPercent(y, y), 100.0);
+  const std::vector<double> mean(4, 1.5);
+  EXPECT_NEAR(FitPercent(y, mean), 0.0, 1e-12);  // predicting the mean scores 0 %
+  std::vector<double> bad = y;
+  bad[2] = std::nan("");
+  EXPECT_TRUE(std::isnan(FitPercent(y, bad)));
+}
+
+}  // namespace
+}  // namespace pneutune

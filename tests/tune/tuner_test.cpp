@@ -1,0 +1,174 @@
+// The tuner end to end on the real closed loop. Unit tests use a short experiment (0.6 s, step at
+// 0.2 s) and small budgets; one test runs the default experiment for the acceptance figure.
+
+#include "pneutune/tune/tuner.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "pneutune/io/error.h"
+#include "pneutune/tune/gain_map.h"
+#include "pneutune/tune/stop_signal.h"
+
+namespace pneutune::tune {
+namespace {
+
+ControllerSpec Table2Working() {
+  ControllerSpec s = DefaultSpec("ppc-smc");
+  auto g = std::get<PpcSmcGains>(s.gains);
+  g.b0 = 20;  // SPEC §3 working SI reading
+  s.gains = g;
+  return s;
+}
+
+TuneOptions ShortOptions(const ControllerSpec& base) {
+  TuneOptions o;
+  o.base = base;
+  o.experiment.duration = 0.6;
+  o.experiment.step_time = 0.2;
+  o.experiment.metrics.steady_window = 0.1;
+  o.optimizer.global_evals = 120;
+  o.optimizer.local_evals = 40;
+  o.threads = 2;
+  return o;
+}
+
+std::string Scratch(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() / "pneutune_tuner_test";
+  std::filesystem::create_directories(dir);
+  return (dir / name).string();
+}
+
+TEST(TunerTest, PpcSmcImprovesAndKeepsTheStructuralConstraints) {
+  const PlantParams<double> plant;
+  const TuneResult r = Tune(plant, plant, ShortOptions(Table2Working()));
+  EXPECT_TRUE(r.optimization.feasible);
+  // The start point is evaluated first, so the best can only be lower.
+  EXPECT_LE(r.best_detail.eval.cost, r.start_detail.eval.cost);
+  EXPECT_LT(r.best_detail.eval.cost, 0.8 * r.start_detail.eval.cost);  // 160 evaluations find >20 %
+  const auto& g = std::get<PpcSmcGains>(r.best.gains);
+  EXPECT_LT(g.g_s, g.g_d);
+  EXPECT_LT(g.p_inf, g.p0);
+  EXPECT_GE(g.p0 * g.sigma_R, 1.1 * 3e-3 * (1 - 1e-12));
+  for (const Metrics& m : r.best_detail.metrics) {
+    EXPECT_FALSE(m.envelope_violated);
+    EXPECT_LE(m.max_abs_u_V, 5.0);
+  }
+  EXPECT_EQ(r.scenarios.scenarios.size(), 4u);
+  // + 1: the start point is evaluated before the global stage.
+  EXPECT_EQ(r.optimization.evaluations,
+            1 + r.optimization.stages[0].evaluations + r.optimization.stages[1].evaluations);
+}
+
+TEST(TunerTest, SameSeedIsBitIdenticalAndThreadCountDoesNotMatter) {
+  const PlantParams<double> plant;
+  TuneOptions o = ShortOptions(Table2Working());
+  o.optimizer.global_evals = 60;
+  o.optimizer.local_evals = 20;
+  o.threads = 1;
+  const TuneResult a = Tune(plant, plant, o);
+  o.threads = 2;
+  const TuneResult b = Tune(plant, plant, o);
+  EXPECT_EQ(a.optimization.x, b.optimization.x);  // bit for bit
+  EXPECT_EQ(a.best_detail.eval.cost, b.best_detail.eval.cost);
+  EXPECT_EQ(NumericGains(a.best), NumericGains(b.best));
+  EXPECT_EQ(a.optimization.evaluations, b.optimization.evaluations);
+  // With CRS2's random population the seed matters; the same seed still reproduces.
+  o.optimizer.global_algorithm = "GN_CRS2_LM";
+  const TuneResult c1 = Tune(plant, plant, o), c2 = Tune(plant, plant, o);
+  EXPECT_EQ(c1.optimization.x, c2.optimization.x);
+  o.optimizer.seed = 2;
+  const TuneResult c = Tune(plant, plant, o);
+  EXPECT_NE(c1.optimization.x, c.optimization.x);
+}
+
+TEST(TunerTest, BaselinesRunThroughTheSameTuner) {
+  const PlantParams<double> plant;
+  for (const char* name : {"pi-d", "pdd2"}) {
+    TuneOptions o = ShortOptions(DefaultSpec(name));
+    o.objective.max_chattering_V_per_s = 0;  // their default gains are far above 1000 V/s
+    o.optimizer.global_evals = 80;
+    o.optimizer.local_evals = 30;
+    const TuneResult r = Tune(plant, plant, o);
+    EXPECT_EQ(std::string(r.best.name()), name);
+    EXPECT_LE(r.best_detail.eval.cost, r.start_detail.eval.cost) << name;
+    EXPECT_EQ(r.space.size(), std::string(name) == "pi-d" ? 5u : 4u) << name;
+    EXPECT_TRUE(std::isfinite(r.best_detail.eval.cost));
+  }
+}
+
+TEST(TunerTest, InterruptedRunResumesFromItsCheckpoint) {
+  const PlantParams<double> plant;
+  const std::string ckpt = Scratch("resume.json");
+  std::filesystem::remove(ckpt);
+  TuneOptions o = ShortOptions(Table2Working());
+  o.optimizer.global_evals = 100;
+  o.optimizer.local_evals = 30;
+  o.checkpoint_path = ckpt;
+  o.checkpoint_every = 10;
+  o.optimizer.progress_interval_s = 0;  // a progress call after every evaluation
+  o.optimizer.progress = [](const ProgressInfo& p) {
+    if (p.evaluations == 45) RequestStop();
+  };
+  ClearStop();
+  const TuneResult stopped = Tune(plant, plant, o);
+  ClearStop();
+  ASSERT_TRUE(stopped.optimization.interrupted);
+  EXPECT_EQ(stopped.optimization.evaluations, 45u);
+  ASSERT_TRUE(std::filesystem::exists(ckpt));
+
+  o.optimizer.progress = nullptr;
+  const TuneResult resumed = Tune(plant, plant, o);
+  EXPECT_TRUE(resumed.optimization.resumed);
+  ASSERT_EQ(resumed.optimization.stages.size(), 1u);
+  EXPECT_EQ(resumed.optimization.stages[0].name, "local");
+  EXPECT_EQ(resumed.optimization.evaluations, 45u + resumed.optimization.stages[0].evaluations);
+  EXPECT_LE(resumed.best_detail.eval.cost, stopped.best_detail.eval.cost);
+
+  // A checkpoint of another problem is refused rather than silently reused.
+  TuneOptions other = o;
+  other.scenarios.steps = {1e-3};
+  EXPECT_THROW(Tune(plant, plant, other), InputError);
+}
+
+TEST(TunerTest, RobustScenarioSetAndTuningSection) {
+  const PlantParams<double> plant;
+  TuneOptions o = ShortOptions(Table2Working());
+  o.scenarios.steps = {1e-3, -1e-3};
+  o.scenarios.variation = ParseVariation("box:20x3");
+  o.optimizer.global_evals = 20;
+  o.optimizer.local_evals = 10;
+  const TuneResult r = Tune(plant, plant, o);
+  EXPECT_EQ(r.scenarios.plants.size(), 4u);  // nominal + 3
+  EXPECT_EQ(r.scenarios.scenarios.size(), 8u);
+  Provenance p;
+  p.plant_path = "plant.json";
+  p.tool_version = "test";
+  const nlohmann::json t = TuningSection(r, o, p);
+  EXPECT_EQ(t.at("per_scenario").size(), 8u);
+  EXPECT_EQ(t.at("seed"), 1);
+  EXPECT_EQ(t.at("optimizer").at("global"), "GN_MLSL_LDS");
+  EXPECT_EQ(t.at("scenarios").at("variation"), "box");
+  EXPECT_EQ(t.at("variables").size(), 7u);
+  EXPECT_EQ(t.at("best_cost").get<double>(), r.best_detail.eval.cost);
+}
+
+TEST(TunerTest, InvalidOptionsFailBeforeAnySimulation) {
+  const PlantParams<double> plant;
+  TuneOptions o = ShortOptions(Table2Working());
+  o.optimizer.global_algorithm = "GN_NOPE";
+  EXPECT_THROW(Tune(plant, plant, o), InputError);
+  o = ShortOptions(Table2Working());
+  o.scenarios.steps = {0.05};  // needs p0 >= 0.092 m: fine; 0.08 m would need 0.147 m > 0.1 m
+  EXPECT_NO_THROW(DecisionSpace::Make("ppc-smc", NumericGains(o.base), {{}, {}, {}, 0.05, 0, 1.1}));
+  o.scenarios.steps = {0.08};
+  EXPECT_THROW(Tune(plant, plant, o), InputError);
+  o = ShortOptions(Table2Working());
+  o.experiment.dt = -1;
+  EXPECT_THROW(Tune(plant, plant, o), InputError);
+}
+
+}  // namespace
+}  // namespace pneutune::tune
