@@ -2,6 +2,7 @@
 # pneutune set-up: installs what is missing (Debian packages), configures, builds, and then
 #   ./setup.sh main [OUT]   runs the main job (identify → tune → export on data/logs/) into OUT
 #   ./setup.sh test         builds and runs every test (what CI runs)
+#   ./setup.sh logs         regenerates the synthetic logs in data/logs/
 set -euo pipefail
 cd "$(dirname "$0")"
 mode=${1:-test}
@@ -23,7 +24,9 @@ fi
 
 werror=OFF; [ "${CI:-}" = "true" ] && werror=ON
 cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DPNEUTUNE_WERROR=$werror >/dev/null
-cmake --build "$build" -j "$jobs"
+targets=()
+[ "$mode" != test ] && targets=(--target pneutune-identify pneutune-tune)
+cmake --build "$build" -j "$jobs" "${targets[@]}"
 
 case "$mode" in
   test)
@@ -31,9 +34,54 @@ case "$mode" in
     ;;
   main)
     out=${2:-out}
-    "$build"/pneutune-identify replay --plant data/plants/paper-table2.json --input data/logs/lab-step-p5mm.csv \
-      --out "$out/replay.csv"
+    mkdir -p "$out"
+    id="$build/pneutune-identify"; tu="$build/pneutune-tune"
+    logs=(data/logs/lab-step-*.csv)
+    log_args=(); for l in "${logs[@]}"; do log_args+=(--log "$l"); done
+    t0=$(date +%s)
+    echo "== 1/5 identify: fit friction + valve to ${#logs[@]} logs (from the Table 2 values)"
+    "$id" fit --plant data/plants/paper-table2.json "${log_args[@]}" --out "$out/plant-fitted.json" \
+      --report "$out/fit-report.txt" --plot "$out/fit-plots" --quiet
+    echo "== 2/5 tune: PPC-SMC, PI-D and PDD2 on the fitted plant (NLopt, --budget fast, seed 1)"
+    for c in ppc-smc pi-d pdd2; do
+      init=data/gains/default-ppc-smc.json
+      [ "$c" = pi-d ] && init=data/gains/start-pi-d.json
+      [ "$c" = pdd2 ] && init=data/gains/start-pdd2.json
+      "$tu" optimize --plant "$out/plant-fitted.json" --controller "$c" --init "$init" --budget fast --seed 1 \
+        --out "$out/gains-$c.json" --progress-interval 5
+    done
+    echo "== 3/5 compare on the fitted plant (the model the gains were tuned on)"
+    "$tu" compare --plant "$out/plant-fitted.json" --gains "$out/gains-ppc-smc.json" --gains "$out/gains-pi-d.json" \
+      --gains "$out/gains-pdd2.json" --label PPC-SMC --label PI-D --label PDD2 --out-dir "$out" --name compare-fitted \
+      --title "Tuned on the fitted plant, run on the fitted plant (+1 mm step)" --quiet
+    echo "== 4/5 compare on the true lab stage (gains and model copy from the fit; what the hardware would see)"
+    "$tu" compare --plant data/plants/lab-stage-true.json --model "$out/plant-fitted.json" \
+      --gains "$out/gains-ppc-smc.json" --gains "$out/gains-pi-d.json" --gains "$out/gains-pdd2.json" \
+      --label PPC-SMC --label PI-D --label PDD2 --out-dir "$out" --name compare-lab \
+      --title "Tuned on the fitted plant, run on the true lab stage (+1 mm step)" --quiet
+    "$tu" simulate --plant data/plants/lab-stage-true.json --model data/plants/paper-table2.json \
+      --gains data/gains/default-ppc-smc.json --out "$out/before-identification.csv" \
+      --metrics "$out/before-identification-metrics.json" --quiet || true
+    echo "== 5/5 export the tuned PPC-SMC gains for the DSP"
+    "$tu" export --gains "$out/gains-ppc-smc.json" --header "$out/gains.h"
+    echo
+    echo "== summary ($(( $(date +%s) - t0 )) s)"
+    grep -E "^fit:|worst fit" "$out/fit-report.txt" | head -2 || true
+    echo "identified vs the lab stage's true values:"
+    "$id" diff --plant "$out/plant-fitted.json" --reference data/plants/lab-stage-true.json
+    echo
+    cat "$out/compare-lab.md"
+    echo
+    echo "before identification (default gains, Table 2 model copy) on the lab stage:"
+    cat "$out/before-identification-metrics.json"
+    echo
+    echo "files in $out/: plant-fitted.json, fit-report.txt, fit-plots/, gains-{ppc-smc,pi-d,pdd2}.json, gains.h,"
+    echo "  compare-fitted.{md,csv,png}, compare-lab.{md,csv,png}"
+    ;;
+  logs)
+    cmake -DTUNE="$build/pneutune-tune" -DSRC=. -DOUT=data/logs -P data/logs/regenerate.cmake
+    ls -l data/logs/*.csv
     ;;
   *)
-    echo "usage: ./setup.sh [test|main [OUT]]" >&2; exit 2 ;;
+    echo "usage: ./setup.sh [test | main [OUT] | logs]" >&2; exit 2 ;;
 esac
