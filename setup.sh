@@ -73,7 +73,8 @@ case "$mode" in
     cat "$out/compare-lab.md"
     echo
     echo "before identification (default gains, Table 2 model copy) on the lab stage:"
-    cat "$out/before-identification-metrics.json"
+    grep -E '"(settled|settling_time_s|steady_state_error_m|mae_m|itae_m_s2|max_abs_u_V)"' \
+      "$out/before-identification-metrics.json" | tr -d ' ,' | tr '\n' ' '; echo
     echo
     echo "files in $out/: plant-fitted.json, fit-report.txt, fit-plots/, gains-{ppc-smc,pi-d,pdd2}.json, gains.h,"
     echo "  compare-fitted.{md,csv,png}, compare-lab.{md,csv,png}"
