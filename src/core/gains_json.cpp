@@ -22,39 +22,6 @@ bool IsExtraSection(std::string_view key) {
   return false;
 }
 
-template <typename G>
-struct Field {
-  const char* key;
-  double G::*member;
-};
-
-constexpr std::array<Field<PpcSmcGains>, 13> kPpcFields = {{{"K", &PpcSmcGains::K},
-                                                            {"g_s", &PpcSmcGains::g_s},
-                                                            {"g_d", &PpcSmcGains::g_d},
-                                                            {"T_LPF", &PpcSmcGains::T_LPF},
-                                                            {"p0", &PpcSmcGains::p0},
-                                                            {"p_inf", &PpcSmcGains::p_inf},
-                                                            {"lambda", &PpcSmcGains::lambda},
-                                                            {"sigma_L", &PpcSmcGains::sigma_L},
-                                                            {"sigma_R", &PpcSmcGains::sigma_R},
-                                                            {"rdd_max", &PpcSmcGains::rdd_max},
-                                                            {"f_s", &PpcSmcGains::f_s},
-                                                            {"b0", &PpcSmcGains::b0},
-                                                            {"h_d", &PpcSmcGains::h_d}}};
-constexpr std::array<Field<PiDGains>, 7> kPiDFields = {{{"Kp", &PiDGains::Kp},
-                                                        {"Ki", &PiDGains::Ki},
-                                                        {"Kd", &PiDGains::Kd},
-                                                        {"g_d", &PiDGains::g_d},
-                                                        {"f_s", &PiDGains::f_s},
-                                                        {"T_LPF", &PiDGains::T_LPF},
-                                                        {"h_d", &PiDGains::h_d}}};
-constexpr std::array<Field<PdD2Gains>, 4> kPdD2Fields = {
-    {{"Kp", &PdD2Gains::Kp}, {"Kd", &PdD2Gains::Kd}, {"Kdd", &PdD2Gains::Kdd}, {"h_d", &PdD2Gains::h_d}}};
-
-const auto& FieldsOf(const PpcSmcGains&) { return kPpcFields; }
-const auto& FieldsOf(const PiDGains&) { return kPiDFields; }
-const auto& FieldsOf(const PdD2Gains&) { return kPdD2Fields; }
-
 std::string Quote(const std::string& s) { return "\"" + s + "\""; }
 
 // The options that are not numbers, per controller.
@@ -80,7 +47,7 @@ std::vector<std::pair<std::string, double>> NumericGainList(const ControllerSpec
   std::vector<std::pair<std::string, double>> out;
   std::visit(
       [&](const auto& g) {
-        for (const auto& f : FieldsOf(g)) out.emplace_back(f.key, g.*(f.member));
+        for (const auto& f : GainFields(g)) out.emplace_back(f.key, g.*(f.member));
       },
       spec.gains);
   return out;
@@ -110,7 +77,7 @@ ControllerSpec GainsFromJson(const nlohmann::json& j, const std::string& source)
   JsonObjectReader gr = top.Object("gains");
   std::visit(
       [&](auto& g) {
-        for (const auto& f : FieldsOf(g)) g.*(f.member) = gr.Number(f.key);
+        for (const auto& f : GainFields(g)) g.*(f.member) = gr.Number(f.key);
         ReadOptions(gr, g);
       },
       spec.gains);
@@ -152,7 +119,7 @@ nlohmann::json GainsToJson(const ControllerSpec& spec) {
   nlohmann::json g = nlohmann::json::object();
   std::visit(
       [&](const auto& gains) {
-        for (const auto& f : FieldsOf(gains)) g[f.key] = gains.*(f.member);
+        for (const auto& f : GainFields(gains)) g[f.key] = gains.*(f.member);
         WriteOptions(g, gains);
       },
       spec.gains);

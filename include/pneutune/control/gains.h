@@ -4,6 +4,7 @@
 // coprime factorization) and PDD2 (Ishii et al., linear mass-spring-damper design).
 // Plain structs of doubles; SI units unless a field says otherwise.
 
+#include <array>
 #include <string>
 #include <string_view>
 #include <variant>
@@ -79,6 +80,50 @@ struct PdD2Gains {
   double Kdd = 2.27;   ///< second-derivative gain Kdd [V·s²/m]
   double h_d = 300.0;  ///< cut-off ω_d of the state-variable filter [rad/s]
 };
+
+/// A numeric gain of a gains struct with its gains-file key (SPEC §5). The one table of keys that
+/// the gains file reader/writer and the tuner's variable map both use.
+template <typename G>
+struct GainField {
+  const char* key;
+  double G::*member;
+};
+
+inline constexpr std::array<GainField<PpcSmcGains>, 13> kPpcSmcGainFields = {{
+    {"K", &PpcSmcGains::K},
+    {"g_s", &PpcSmcGains::g_s},
+    {"g_d", &PpcSmcGains::g_d},
+    {"T_LPF", &PpcSmcGains::T_LPF},
+    {"p0", &PpcSmcGains::p0},
+    {"p_inf", &PpcSmcGains::p_inf},
+    {"lambda", &PpcSmcGains::lambda},
+    {"sigma_L", &PpcSmcGains::sigma_L},
+    {"sigma_R", &PpcSmcGains::sigma_R},
+    {"rdd_max", &PpcSmcGains::rdd_max},
+    {"f_s", &PpcSmcGains::f_s},
+    {"b0", &PpcSmcGains::b0},
+    {"h_d", &PpcSmcGains::h_d},
+}};
+inline constexpr std::array<GainField<PiDGains>, 7> kPiDGainFields = {{
+    {"Kp", &PiDGains::Kp},
+    {"Ki", &PiDGains::Ki},
+    {"Kd", &PiDGains::Kd},
+    {"g_d", &PiDGains::g_d},
+    {"f_s", &PiDGains::f_s},
+    {"T_LPF", &PiDGains::T_LPF},
+    {"h_d", &PiDGains::h_d},
+}};
+inline constexpr std::array<GainField<PdD2Gains>, 4> kPdD2GainFields = {{
+    {"Kp", &PdD2Gains::Kp},
+    {"Kd", &PdD2Gains::Kd},
+    {"Kdd", &PdD2Gains::Kdd},
+    {"h_d", &PdD2Gains::h_d},
+}};
+
+/// The numeric fields of a gains struct, in gains-file order.
+inline const auto& GainFields(const PpcSmcGains&) { return kPpcSmcGainFields; }
+inline const auto& GainFields(const PiDGains&) { return kPiDGainFields; }
+inline const auto& GainFields(const PdD2Gains&) { return kPdD2GainFields; }
 
 enum class ControllerKind { kPpcSmc, kPiD, kPdD2 };
 
