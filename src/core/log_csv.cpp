@@ -211,10 +211,17 @@ ColumnMap ColumnMap::Parse(const std::string& spec) {
 
 LogData ReadLogCsv(const std::string& path, const ColumnMap& columns, std::size_t min_rows) {
   const Buffer buf = ReadAll(path);
-  const char* begin = buf.data.get();
-  const char* const end = begin + buf.size;
+  return ParseLogCsv(std::string_view(buf.data.get(), buf.size), path, columns, min_rows);
+}
 
-  if (const void* nul = std::memchr(begin, '\0', buf.size)) {
+LogData ParseLogCsv(std::string_view text, const std::string& source, const ColumnMap& columns,
+                    std::size_t min_rows) {
+  if (text.data() == nullptr) text = std::string_view("", 0);  // memchr needs a valid pointer
+  const std::string& path = source;
+  const char* begin = text.data();
+  const char* const end = begin + text.size();
+
+  if (const void* nul = std::memchr(begin, '\0', text.size())) {
     const char* at = static_cast<const char*>(nul);
     const std::size_t line = 1 + static_cast<std::size_t>(std::count(begin, at, '\n'));
     const char* line_start = at;
@@ -222,7 +229,7 @@ LogData ReadLogCsv(const std::string& path, const ColumnMap& columns, std::size_
     throw InputError(Position(path, line, static_cast<std::size_t>(at - line_start) + 1) +
                      "NUL byte: this looks like a binary file, expected a CSV text log");
   }
-  if (buf.size >= 3 && std::memcmp(begin, "\xEF\xBB\xBF", 3) == 0) begin += 3;  // UTF-8 BOM
+  if (text.size() >= 3 && std::memcmp(begin, "\xEF\xBB\xBF", 3) == 0) begin += 3;  // UTF-8 BOM
   if (std::string_view(begin, static_cast<std::size_t>(end - begin)).find_first_not_of(" \t\r\n") ==
       std::string_view::npos) {
     throw InputError(Position(path, 1, 1) + "empty file, expected a header row naming the columns t,u,y");
@@ -399,6 +406,13 @@ LogData ReadLogCsv(const std::string& path, const ColumnMap& columns, std::size_
       throw InputError(Position(path, line, t_col) +
                        "time not strictly increasing: t = " + std::string(t_text) +
                        " after t = " + std::string(prev_t_text) + " on line " + std::to_string(prev_line));
+    }
+    // Two finite times whose difference overflows (|t| near 1.8e308 s) would make the median
+    // interval infinite (fuzz finding); no clock of a log runs there.
+    if (n >= 2 && !std::isfinite(log.t[n - 1] - log.t[n - 2])) {
+      throw InputError(Position(path, line, t_col) + "time step too large: t = " + std::string(t_text) +
+                       " after t = " + std::string(prev_t_text) + " on line " + std::to_string(prev_line) +
+                       ", expected an interval that is a finite number of seconds");
     }
     prev_line = line;
     prev_t_text = t_text;

@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <map>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace pneutune {
@@ -39,5 +40,11 @@ inline constexpr std::size_t kMaxLogBytes = std::size_t{1} << 30;
 /// strictly increasing, a ';' or tab separator, or fewer than `min_rows` rows; and "file: ..."
 /// for a file larger than kMaxLogBytes.
 LogData ReadLogCsv(const std::string& path, const ColumnMap& columns = {}, std::size_t min_rows = 3);
+
+/// Parses a log already in memory, with exactly the checks and messages of ReadLogCsv; `source`
+/// names the input in messages ("source:line:column: ...") and becomes LogData::path. The size
+/// limit kMaxLogBytes is ReadLogCsv's (it applies to files); `text` is parsed whatever its size.
+LogData ParseLogCsv(std::string_view text, const std::string& source, const ColumnMap& columns = {},
+                    std::size_t min_rows = 3);
 
 }  // namespace pneutune
