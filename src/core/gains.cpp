@@ -53,6 +53,8 @@ GainsProblem Check(const PpcSmcGains& g) {
   }
   if (g.h_d_unit != "rad/s" && g.h_d_unit != "Hz")
     return {"h_d_unit", "\"rad/s\" or \"Hz\"", 0.0, "\"" + g.h_d_unit + "\""};
+  // 2π·h_d overflows for h_d in Hz near DBL_MAX (fuzz finding): the law would run on inf.
+  if (!Finite(g.HdRadPerS())) return Bad("h_d", "a number whose value in rad/s is finite", g.h_d);
   return {};
 }
 
