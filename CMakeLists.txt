@@ -27,6 +27,9 @@ if(PNEUTUNE_SANITIZE)
   target_compile_options(pneutune_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
                          -fno-sanitize-recover=all)
   target_link_options(pneutune_warnings INTERFACE -fsanitize=address,undefined)
+  # Under ASan Eigen uses its own aligned allocator while the prebuilt libceres frees with free():
+  # glibc's malloc is already 16-byte aligned, so tell Eigen to use it (avoids a bad-free report).
+  target_compile_definitions(pneutune_warnings INTERFACE EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
 configure_file(cmake/version.h.in ${PROJECT_BINARY_DIR}/generated/pneutune/version.h @ONLY)

@@ -40,7 +40,8 @@ TEST(GainsJson, ShippedFilesParse) {
   EXPECT_EQ(g.accel_unit, "mm/s^2");
   EXPECT_DOUBLE_EQ(g.RddMaxSi(), 5e-3);
   EXPECT_TRUE(paper.extra.contains("reading"));
-  const auto& d = std::get<PpcSmcGains>(ReadGainsFile(Shipped("default-ppc-smc.json")).spec.gains);
+  const GainsFile def = ReadGainsFile(Shipped("default-ppc-smc.json"));
+  const auto& d = std::get<PpcSmcGains>(def.spec.gains);
   EXPECT_EQ(d.b0, 20.0);
   EXPECT_EQ(d.accel_unit, "m/s^2");
   EXPECT_EQ(ReadGainsFile(Shipped("start-pi-d.json")).spec.kind(), ControllerKind::kPiD);
