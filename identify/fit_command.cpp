@@ -30,10 +30,11 @@ constexpr int kFitFailedExit = 4;
 
 struct FitArgs {
   std::string plant, out, columns, free, plot, loss = "none", initial_state = "rest", strategy = "staged",
-                                               report;
+                                               method = "oe", report;
   std::vector<std::string> logs, bounds, validate;
   double segment = FitOptions{}.segment_length;
   int decimate = 1;
+  double idim_cutoff = 0.0;
   double loss_scale = FitOptions{}.loss_scale;
   double y_scale = FitOptions{}.y_scale;
   double continuity_weight = FitOptions{}.continuity_weight;
@@ -79,6 +80,14 @@ FitOptions MakeOptions(const FitArgs& a) {
   } else {
     throw InputError("--strategy: expected staged or direct, got '" + a.strategy + "'");
   }
+  if (a.method == "oe") {
+    o.method = FitMethod::kOutputError;
+  } else if (a.method == "idim") {
+    o.method = FitMethod::kInverseModel;
+  } else {
+    throw InputError("--method: expected oe or idim, got '" + a.method + "'");
+  }
+  o.idim_cutoff_hz = a.idim_cutoff;
   o.pole_swap_restart = !a.no_pole_swap;
   o.max_iterations = a.max_iterations;
   o.num_threads = a.threads > 0 ? a.threads : std::max(1u, std::thread::hardware_concurrency());
@@ -185,6 +194,13 @@ void AddFitCommand(CLI::App& app) {
                   "Directory for plots (SVG via gnuplot) of measured vs fitted y and residuals")
       ->type_name("DIR");
   cmd->add_option("--report", a->report, "Also write the printed report to this file")->type_name("FILE");
+  cmd->add_option("--method", a->method,
+                  "oe: output error, simulated vs logged y (multiple shooting); idim: inverse model, the "
+                  "force balance along the low-passed measured motion (equation error, as IDIM-LS)")
+      ->capture_default_str();
+  cmd->add_option("--idim-cutoff", a->idim_cutoff,
+                  "idim: cut-off of the zero-phase position filter [Hz]; 0 = min(100 Hz, sample rate/10)")
+      ->capture_default_str();
   cmd->add_option("--segment", a->segment, "Multiple-shooting segment length [s]; 0 = single shooting")
       ->capture_default_str();
   cmd->add_option("--decimate", a->decimate,

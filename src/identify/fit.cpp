@@ -34,6 +34,15 @@
 //   stopped (SwapWatch). Unless that early contest was decided by a converged run, it is
 //   repeated on the full free set at the end, where a near tie is reported as ambiguous.
 // Both cost little next to the fit itself: early stages run on short Jets.
+//
+// The inverse-model method (FitMethod::kInverseModel, inverse_model_cost.h) replaces the
+// segments by one force-balance residual block (and one start block) per log. It needs no
+// shooting and no staging: its residuals are smooth in θ and, for the parameters that enter
+// linearly (m, σ2, Fc, K_air), the cost is quadratic. It runs as one stage. The pole swap is
+// still tried: the linear part of the equation error, (m·s + σ2)·v − K/(1 + T_air·s)·u, vanishes
+// on noise-free data for the mirrored point (T_air ↔ m/σ2, forces scaled) as well, and only the
+// Coulomb term tells them apart. The segments are used afterwards, with θ fixed, to score every
+// log by the same fit % as an output-error fit.
 
 #include "pneutune/identify/fit.h"
 
@@ -50,6 +59,7 @@
 #include <set>
 #include <sstream>
 
+#include "pneutune/identify/inverse_model_cost.h"
 #include "pneutune/io/error.h"
 #include "pneutune/io/json_fields.h"
 #include "pneutune/io/params_json.h"
@@ -468,6 +478,62 @@ class FitProblem {
   std::vector<std::array<double, kStateSize>> states_;
 };
 
+/// The inverse-model data of every log and their start blocks [p_0, z_0] (scaled by `unit`).
+struct InverseModelLogs {
+  std::vector<std::shared_ptr<const InverseModelData>> data;
+  std::vector<std::array<double, InverseModelResidual::kStartSize>> start;
+  std::array<double, 2> unit{};
+  bool ideal_valve = false;
+
+  InverseModelResidual Residual(std::size_t i, const PlantParams<double>& p,
+                                const std::vector<FreeParameter>& set, const FitOptions& opt) const {
+    return InverseModelResidual(p, set, data[i], opt.force_scale, unit);
+  }
+};
+
+/// The inverse-model problem: one residual block per log on θ and the log's start block.
+Built BuildInverseModel(InverseModelLogs& logs, const PlantParams<double>& p,
+                        const std::vector<FreeParameter>& set, const FitOptions& opt) {
+  Built b;
+  b.problem = std::make_unique<ceres::Problem>();
+  b.set = set;
+  b.theta.assign(set.size(), 0.0);
+  for (std::size_t i = 0; i < logs.data.size(); ++i) {
+    const InverseModelResidual r = logs.Residual(i, p, set, opt);
+    std::vector<double*> blocks;
+    if (!set.empty()) blocks.push_back(b.theta.data());
+    blocks.push_back(logs.start[i].data());
+    b.blocks.push_back(b.problem->AddResidualBlock(MakeInverseModelCost(r).release(), nullptr, blocks));
+    b.data_rows.push_back(r.num_residuals());
+    b.cont_rows.push_back(0);
+    b.state_blocks.push_back(logs.start[i].data());
+    // An ideal valve has no pressure state: p_0 is held.
+    if (logs.ideal_valve) {
+      b.problem->SetManifold(logs.start[i].data(), new ceres::SubsetManifold(InverseModelResidual::kStartSize,
+                                                                             std::vector<int>{0}));
+    }
+  }
+  for (std::size_t i = 0; i < set.size(); ++i) {
+    const double lo = set[i].ThetaLower(), hi = set[i].ThetaUpper();
+    if (std::isfinite(lo)) b.problem->SetParameterLowerBound(b.theta.data(), static_cast<int>(i), lo);
+    if (std::isfinite(hi)) b.problem->SetParameterUpperBound(b.theta.data(), static_cast<int>(i), hi);
+  }
+  return b;
+}
+
+/// The first log whose inverse-model residuals are not finite at p, as a message.
+std::string FirstInverseModelFailure(const InverseModelLogs& logs, const PlantParams<double>& p,
+                                     const FitOptions& opt) {
+  for (std::size_t i = 0; i < logs.data.size(); ++i) {
+    const InverseModelResidual r = logs.Residual(i, p, {}, opt);
+    std::vector<double> res(static_cast<std::size_t>(r.num_residuals()));
+    if (!r.Evaluate<double>(nullptr, logs.start[i].data(), res.data())) {
+      return logs.data[i]->name + ": the force balance is not finite at the starting parameters";
+    }
+  }
+  return {};
+}
+
 ceres::Solver::Options SolverOptions(const FitOptions& opt) {
   ceres::Solver::Options so;
   so.minimizer_type = ceres::TRUST_REGION;
@@ -691,6 +757,17 @@ void FitOptions::Validate() const {
     bad("velocity_window", "a duration > 0 s", velocity_window);
   if (!(min_fit_percent <= 100.0)) bad("min_fit_percent", "a percentage <= 100", min_fit_percent);
   if (!(undetermined_rel_error > 0.0)) bad("undetermined_rel_error", "a number > 0", undetermined_rel_error);
+  if (!(idim_cutoff_hz >= 0.0) || !std::isfinite(idim_cutoff_hz))
+    bad("idim_cutoff_hz (--idim-cutoff)", "a frequency >= 0 Hz (0 = automatic)", idim_cutoff_hz);
+  if (!(force_scale > 0.0) || !std::isfinite(force_scale)) bad("force_scale", "a force > 0 N", force_scale);
+  if (method == FitMethod::kInverseModel && numeric_diff) {
+    throw InputError("--numeric-diff: applies to --method oe only (the benchmark comparison)");
+  }
+  if (method == FitMethod::kInverseModel && loss != RobustLoss::kNone) {
+    throw InputError(
+        "--loss: the robust loss acts on position residuals and applies to --method oe only; "
+        "the inverse model's residuals are low-passed forces");
+  }
   if (!(sim.max_step > 0.0) || !std::isfinite(sim.max_step))
     bad("sim.max_step", "a step > 0 s", sim.max_step);
   const std::vector<std::string> keys = CanonicalFree();
@@ -756,7 +833,27 @@ FitResult Fit(const std::vector<LogData>& logs, const PlantParams<double>& init,
   }
   FitProblem fp(ptrs, init, options);
   fp.InitializeStates(init, false);
-  if (std::string fail = fp.FirstFailure(init); !fail.empty()) {
+  const bool inverse = options.method == FitMethod::kInverseModel;
+  InverseModelLogs inverse_data;
+  if (inverse) {
+    InverseModelConfig ic;
+    ic.cutoff_hz = options.idim_cutoff_hz;
+    ic.min_decimation = options.decimation;
+    ic.force_unit = options.force_scale;
+    inverse_data.unit = InverseModelResidual::StartUnit(init);
+    inverse_data.ideal_valve = !(init.valve.T_air > 0.0);
+    for (std::size_t i = 0; i < logs.size(); ++i) {
+      inverse_data.data.push_back(std::make_shared<const InverseModelData>(
+          PrepareInverseModelData(logs[i], LogName(logs[i], i), ic)));
+      inverse_data.start.push_back(inverse_data.Residual(i, init, {}, options).DefaultStart(init));
+    }
+  }
+  auto build = [&](const PlantParams<double>& p, const std::vector<FreeParameter>& set) {
+    return inverse ? BuildInverseModel(inverse_data, p, set, options) : fp.Build(p, set);
+  };
+  if (std::string fail =
+          inverse ? FirstInverseModelFailure(inverse_data, init, options) : fp.FirstFailure(init);
+      !fail.empty()) {
     result.ok = false;
     result.message = fail;
     result.params = init;
@@ -771,7 +868,7 @@ FitResult Fit(const std::vector<LogData>& logs, const PlantParams<double>& init,
   auto run_stage = [&](const std::vector<FreeParameter>& set, const std::string& name, PlantParams<double>& p,
                        const PlantParams<double>* rival = nullptr, double rival_cost = 0.0,
                        double radius = 1e4) {
-    Built b = fp.Build(p, Recenter(set, p));
+    Built b = build(p, Recenter(set, p));
     std::unique_ptr<SwapWatch> watch;
     FitOptions stage_options = options;
     if (rival != nullptr) {
@@ -792,8 +889,17 @@ FitResult Fit(const std::vector<LogData>& logs, const PlantParams<double>& init,
     result.primary_cost = primary_cost;
     swap_on_full = set.size() == full.size();
     const auto saved = fp.states();
-    fp.InitializeStates(m, true);
-    StageSummary st = fp.FirstFailure(m).empty()
+    const auto saved_start = inverse_data.start;
+    if (inverse) {
+      for (std::size_t i = 0; i < inverse_data.start.size(); ++i) {
+        inverse_data.start[i] = inverse_data.Residual(i, m, {}, options).DefaultStart(m);
+      }
+    } else {
+      fp.InitializeStates(m, true);
+    }
+    const std::string mirror_failure =
+        inverse ? FirstInverseModelFailure(inverse_data, m, options) : fp.FirstFailure(m);
+    StageSummary st = mirror_failure.empty()
                           ? run_stage(set, name, m, &cur, primary_cost)
                           : StageSummary{name, {}, 0, kNaN, kNaN, 0.0, "mirror point cannot be simulated"};
     result.stages.push_back(st);
@@ -809,11 +915,15 @@ FitResult Fit(const std::vector<LogData>& logs, const PlantParams<double>& init,
     } else {
       other = m;
       fp.states() = saved;
+      inverse_data.start = saved_start;
     }
     return true;
   };
 
-  const std::vector<StagePlan> plan = PlanStages(result.free, options.strategy);
+  const std::vector<StagePlan> plan =
+      inverse ? std::vector<StagePlan>{{"inverse model",
+                                        std::set<std::string>(result.free.begin(), result.free.end())}}
+              : PlanStages(result.free, options.strategy);
   bool swap_decided = false, early_swap_done = false;
   for (std::size_t i = 0; i < plan.size(); ++i) {
     const std::vector<FreeParameter> set = Select(full, plan[i].keys);
@@ -845,13 +955,15 @@ FitResult Fit(const std::vector<LogData>& logs, const PlantParams<double>& init,
   }
 
   // Final problem at the estimate (θ = 0), for covariance and identifiability.
-  Built fin = fp.Build(cur, Recenter(full, cur));
+  Built fin = build(cur, Recenter(full, cur));
   result.params = cur;
   const Information info = MarginalInformation(fin);
   const int nt = static_cast<int>(full.size());
-  const int dof = std::max(1, info.n_data - nt - fp.InitialStateDof());
-  const double s2 = info.ssr_data / dof;  // residual variance, y_scale² units
-  result.sigma_hat = std::sqrt(s2) * options.y_scale;
+  const int start_dof =
+      inverse ? static_cast<int>(logs.size()) * (inverse_data.ideal_valve ? 1 : 2) : fp.InitialStateDof();
+  const int dof = std::max(1, info.n_data - nt - start_dof);
+  const double s2 = info.ssr_data / dof;  // residual variance, in residual units²
+  result.sigma_hat = std::sqrt(s2) * (inverse ? options.force_scale : options.y_scale);
   double cost_now = 0;
   fin.problem->Evaluate(ceres::Problem::EvaluateOptions(), &cost_now, nullptr, nullptr, nullptr);
   result.cost = cost_now;
@@ -1048,7 +1160,17 @@ FitResult Fit(const std::vector<LogData>& logs, const PlantParams<double>& init,
     }
   }
 
-  // Scores.
+  // Scores. The inverse model never touched the segment states: fit them with θ held, as
+  // ScoreLog does, so that fit % means the same for both methods.
+  if (inverse) {
+    fp.InitializeStates(cur, false);
+    if (fp.FirstFailure(cur).empty()) {
+      Built sb = fp.Build(cur, {});
+      FitOptions quiet = options;
+      quiet.progress = nullptr;
+      Solve(sb, quiet, "score");
+    }
+  }
   result.logs = fp.Score(cur);
   for (const auto& s : result.stages) result.iterations += s.iterations;
   result.termination = result.stages.back().termination;

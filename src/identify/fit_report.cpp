@@ -81,10 +81,15 @@ std::string FormatFitReport(const FitResult& r) {
   os << "fit: " << (r.ok ? "ok" : "FAILED") << ": " << r.message << "\n";
   os << "  free set: ";
   for (std::size_t i = 0; i < r.free.size(); ++i) os << (i ? ", " : "") << KeyLabel(r.free[i]);
-  os << "\n  cost " << Num(r.cost) << " (½Σr², r in units of " << Num(r.options.y_scale)
-     << " m), residual sigma " << Num(r.sigma_hat, 4) << " m, " << r.iterations << " iterations, "
-     << Num(r.seconds, 4) << " s (" << Num(r.iterations > 0 ? r.seconds / r.iterations : 0.0, 3)
-     << " s/iteration)\n";
+  const bool inverse = r.options.method == FitMethod::kInverseModel;
+  const char* unit = inverse ? " N" : " m";
+  os << "\n  method: "
+     << (inverse ? "inverse model (force balance along the filtered measured motion, IDIM)"
+                 : "output error (multiple shooting)")
+     << "\n  cost " << Num(r.cost) << " (½Σr², r in units of "
+     << Num(inverse ? r.options.force_scale : r.options.y_scale) << unit << "), residual sigma "
+     << Num(r.sigma_hat, 4) << unit << ", " << r.iterations << " iterations, " << Num(r.seconds, 4) << " s ("
+     << Num(r.iterations > 0 ? r.seconds / r.iterations : 0.0, 3) << " s/iteration)\n";
   os << "  termination: " << r.termination << "\n";
   if (!r.estimates.empty()) {
     os << "\n  " << Pad("parameter", 11) << Pad("initial", 14) << Pad("estimate", 14) << Pad("std. error", 12)
@@ -206,7 +211,9 @@ nlohmann::json FitSectionJson(const FitResult& r, const std::string& tool) {
   j["correlation"] = {{"keys", r.free}, {"matrix", corr}};
   j["covariance"] = r.covariance_note;
   j["cost"] = JsonNum(r.cost);
-  j["residual_sigma_m"] = JsonNum(r.sigma_hat);
+  const bool inverse = r.options.method == FitMethod::kInverseModel;
+  j["method"] = inverse ? "inverse-model" : "output-error";
+  j[inverse ? "residual_sigma_N" : "residual_sigma_m"] = JsonNum(r.sigma_hat);
   j["iterations"] = r.iterations;
   j["seconds"] = r.seconds;
   j["seconds_per_iteration"] = r.iterations > 0 ? r.seconds / r.iterations : 0.0;
@@ -234,7 +241,9 @@ nlohmann::json FitSectionJson(const FitResult& r, const std::string& tool) {
                     {"primary_cost", JsonNum(r.primary_cost)},
                     {"swapped_cost", JsonNum(r.pole_swap_cost)}};
   const FitOptions& o = r.options;
-  j["options"] = {{"segment_length_s", o.segment_length},
+  j["options"] = {{"method", inverse ? "idim" : "oe"},
+                  {"idim_cutoff_hz", o.idim_cutoff_hz},
+                  {"segment_length_s", o.segment_length},
                   {"decimation", o.decimation},
                   {"loss", LossName(o.loss)},
                   {"loss_scale_m", o.loss_scale},

@@ -73,6 +73,14 @@ run_case(bound-Fs 2 "bound dF instead" --plant "${plant}" --log "${good}" --boun
 run_case(loss-unknown 2 "--loss" --plant "${plant}" --log "${good}" --loss tukey --out "${WORK}/loss-unknown-out.json")
 run_case(segment-negative 2 "segment_length" --plant "${plant}" --log "${good}" --segment -1
          --out "${WORK}/segment-negative-out.json")
+run_case(method-unknown 2 "--method: expected oe or idim" --plant "${plant}" --log "${good}" --method ls
+         --out "${WORK}/method-unknown-out.json")
+run_case(idim-loss 2 "applies to --method oe only" --plant "${plant}" --log "${good}" --method idim --loss huber
+         --out "${WORK}/idim-loss-out.json")
+run_case(idim-cutoff-nyquist 2 "is not below half the sample rate" --plant "${plant}" --log "${good}" --method idim
+         --idim-cutoff 6000 --out "${WORK}/idim-cutoff-nyquist-out.json")
+run_case(idim-cutoff-negative 2 "--idim-cutoff" --plant "${plant}" --log "${good}" --method idim --idim-cutoff -5
+         --out "${WORK}/idim-cutoff-negative-out.json")
 run_case(no-excitation 2 "no excitation" --plant "${plant}" --log "${WORK}/flat.csv" --out "${WORK}/no-excitation-out.json")
 run_case(too-short 2 "too short" --plant "${plant}" --log "${WORK}/short.csv" --out "${WORK}/too-short-out.json")
 run_case(missing-log 2 "missing.csv" --plant "${plant}" --log "${WORK}/missing.csv" --out "${WORK}/missing-log-out.json")

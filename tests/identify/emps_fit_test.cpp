@@ -15,6 +15,10 @@
 // offset = −4.03 N (+27 %); output error weights the long constant-speed runs (where position
 // errors accumulate) in the same way. The friction force at the typical speed, Fv·0.1 m/s + Fc,
 // is what the data pin down, and it agrees with IDIM to < 1 %.
+//
+// The published numbers are an *equation-error* result, and `--method idim` (the inverse-model
+// fit: force balance along the zero-phase-filtered measured motion, the benchmark's own
+// processing with f_c = 100 Hz) reproduces them within 3 % — InverseModelReproducesPublishedIdimLs.
 
 #include <gtest/gtest.h>
 
@@ -128,6 +132,43 @@ TEST(EmpsFit, TrainingFileAgainstPublishedIdimLs) {
   const LogFitStats v = ScoreLog(ReadLogCsv(pulses, cols), r.params, opt);
   std::printf("EMPS validation (pulses): free-run fit %.2f %%, segment fit %.3f %%, segment RMS %.3g m\n",
               v.fit_percent, v.fit_percent_ms, v.rms_ms);
+  EXPECT_GT(v.fit_percent_ms, 99.5);
+  EXPECT_GT(v.fit_percent, 80.0);
+}
+
+TEST(EmpsFit, InverseModelReproducesPublishedIdimLs) {
+  if (!HaveData()) GTEST_SKIP() << "EMPS data missing: " << kDir;
+  const ColumnMap cols = ColumnMap::Parse("t=t_s,u=vir_V,y=qm_m");
+  const std::vector<LogData> logs = {ReadLogCsv(kDir + "/emps_train_DATA_EMPS.csv", cols)};
+  const PlantParams<double> init = ReadPlantFile(PNEUTUNE_SOURCE_DIR "/data/plants/emps-init.json").params;
+  FitOptions opt = EmpsOptions();  // the segment settings only score the fit (fit %)
+  opt.method = FitMethod::kInverseModel;
+  const FitResult r = Fit(logs, init, opt);
+  ASSERT_TRUE(r.ok) << r.message << "\n" << FormatFitReport(r);
+  const double M = r.params.stage.m, Fv = r.params.friction.sigma2, Fc = r.params.friction.Fc;
+  const double offset = -kGtau * r.params.valve.u_bias;
+  std::printf(
+      "EMPS (inverse model): M %.3f kg (%+.2f %%), Fv %.2f (%+.2f %%), Fc %.3f (%+.2f %%), offset %.3f "
+      "(%+.2f %%)\n",
+      M, 100 * (M / 95.1089 - 1), Fv, 100 * (Fv / 203.5034 - 1), Fc, 100 * (Fc / 20.3935 - 1), offset,
+      100 * (offset / -3.1648 - 1));
+  // Acceptance (issue 4): all four within 3 % of the published IDIM-LS values. Measured: M −0.03 %,
+  // Fv +1.85 %, Fc −1.32 %, offset +0.27 %; the rest is the decimation filter (Butterworth here,
+  // MATLAB's Chebyshev there) and LuGre's 2 µm presliding in place of sign(q̇).
+  EXPECT_NEAR(M / 95.1089, 1.0, 0.03);
+  EXPECT_NEAR(Fv / 203.5034, 1.0, 0.03);
+  EXPECT_NEAR(Fc / 20.3935, 1.0, 0.03);
+  EXPECT_NEAR(offset / -3.1648, 1.0, 0.03);
+  // The published residual: error std 2.18 N (relative force error 4.08 %); ours is the same
+  // force error after the 40 Hz residual filter.
+  EXPECT_NEAR(r.sigma_hat, 2.18, 0.3);
+  // Standard errors of the same order as the published ones (0.11 kg, 1.15 N·s/m, 0.10 N).
+  for (const ParameterEstimate& e : r.estimates) EXPECT_TRUE(e.determined) << e.key;
+  // Cross-test on the pulses file with these parameters (measured: free run 90.4 %, segments 99.94 %).
+  const LogFitStats v = ScoreLog(ReadLogCsv(kDir + "/emps_test_DATA_EMPS_PULSES.csv", cols), r.params, opt);
+  std::printf(
+      "EMPS validation (pulses, inverse-model parameters): free-run fit %.2f %%, segment fit %.3f %%\n",
+      v.fit_percent, v.fit_percent_ms);
   EXPECT_GT(v.fit_percent_ms, 99.5);
   EXPECT_GT(v.fit_percent, 80.0);
 }

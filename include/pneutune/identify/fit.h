@@ -41,6 +41,12 @@ enum class InitialState {
 
 enum class FitStrategy { kStaged, kDirect };
 
+/// What the residuals measure.
+enum class FitMethod {
+  kOutputError,   ///< simulated minus logged position (multiple shooting): the default
+  kInverseModel,  ///< force balance along the filtered measured motion (IDIM; inverse_model_cost.h)
+};
+
 /// Everything that controls a fit. Validate() throws InputError naming the option.
 struct FitOptions {
   std::vector<std::string> free = DefaultFreeKeys();  ///< canonical or user keys ("Fs" = "dF")
@@ -52,7 +58,10 @@ struct FitOptions {
   double y_scale = 1e-6;           ///< residual unit [m] (numerical scaling only)
   double continuity_weight = 1.0;  ///< continuity stiffness, × sqrt(residuals per segment)
   InitialState initial_state = InitialState::kRest;
-  FitStrategy strategy = FitStrategy::kStaged;
+  FitStrategy strategy = FitStrategy::kStaged;  ///< output error only (inverse model: one stage)
+  FitMethod method = FitMethod::kOutputError;
+  double idim_cutoff_hz = 0.0;  ///< inverse model: position filter f_c [Hz]; 0 = min(100 Hz, f_s/10)
+  double force_scale = 1.0;     ///< inverse model: residual unit [N] (numerical scaling only)
   bool pole_swap_restart = true;
   int max_iterations = 100;  ///< per stage
   double function_tolerance = 1e-10;
@@ -118,13 +127,13 @@ struct FitResult {
   std::vector<std::string> undetermined;
   bool covariance_ok = false;
   std::string covariance_note;
-  double sigma_hat = 0.0;  ///< residual standard deviation estimated from the data [m]
+  double sigma_hat = 0.0;  ///< residual standard deviation from the data [m; N for the inverse model]
   std::vector<LogFitStats> logs;
   std::vector<LogFitStats> validation;
   std::vector<StageSummary> stages;
   int iterations = 0;
   double seconds = 0.0;
-  double cost = 0.0;  ///< final Ceres cost ½Σr² (residuals in y_scale units)
+  double cost = 0.0;  ///< final Ceres cost ½Σr² (residuals in y_scale, or force_scale, units)
   std::string termination;
   bool pole_swap_tried = false, pole_swap_taken = false, pole_swap_ambiguous = false;
   double pole_swap_cost = 0.0, primary_cost = 0.0;
