@@ -11,21 +11,28 @@
 namespace pneutune::app {
 
 void AddDiffCommand(CLI::App& app) {
-  auto* cmd = app.add_subcommand("diff", "Compare two plant files parameter by parameter (e.g. fitted vs reference)");
+  auto* cmd =
+      app.add_subcommand("diff", "Compare two plant files parameter by parameter (e.g. fitted vs reference)");
   static std::string a, b;
   static bool all = false;
   cmd->add_option("--plant", a, "Plant file (e.g. the fitted one)")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--reference", b, "Reference plant file (e.g. the true lab stage)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--reference", b, "Reference plant file (e.g. the true lab stage)")
+      ->required()
+      ->check(CLI::ExistingFile);
   cmd->add_flag("--all", all, "List every parameter, not only those that differ or were fitted");
-  cmd->footer("Example: pneutune-identify diff --plant out/plant-fitted.json --reference data/plants/lab-stage-true.json");
+  cmd->footer(
+      "Example: pneutune-identify diff --plant out/plant-fitted.json --reference "
+      "data/plants/lab-stage-true.json");
   cmd->callback([] {
     const PlantFile pa = ReadPlantFile(a);
     const PlantFile pb = ReadPlantFile(b);
     const nlohmann::json* se = nullptr;
-    if (pa.extra.contains("fit") && pa.extra["fit"].contains("standard_errors") && pa.extra["fit"]["standard_errors"].is_object()) {
+    if (pa.extra.contains("fit") && pa.extra["fit"].contains("standard_errors") &&
+        pa.extra["fit"]["standard_errors"].is_object()) {
       se = &pa.extra["fit"]["standard_errors"];
     }
-    std::printf("  %-8s %-8s %14s %14s %9s %12s\n", "group", "key", "plant", "reference", "diff %", "std. error");
+    std::printf("  %-8s %-8s %14s %14s %9s %12s\n", "group", "key", "plant", "reference", "diff %",
+                "std. error");
     for (std::size_t i = 0; i < kNumPlantParams; ++i) {
       const auto& name = kPlantParamNames[i];
       const double x = PlantParamRef(pa.params, i), r = PlantParamRef(pb.params, i);
@@ -36,7 +43,8 @@ void AddDiffCommand(CLI::App& app) {
       if (r != 0.0) std::snprintf(diff, sizeof diff, "%+.2f", 100.0 * (x - r) / std::abs(r));
       char err[32] = "";
       if (fitted && (*se)[key].is_number()) std::snprintf(err, sizeof err, "%.3g", (*se)[key].get<double>());
-      std::printf("  %-8s %-8s %14.6g %14.6g %9s %12s\n", std::string(name.group).c_str(), key.c_str(), x, r, diff, err);
+      std::printf("  %-8s %-8s %14.6g %14.6g %9s %12s\n", std::string(name.group).c_str(), key.c_str(), x, r,
+                  diff, err);
     }
   });
 }

@@ -10,7 +10,8 @@
 #include "pneutune/version.h"
 
 int main(int argc, char** argv) {
-  CLI::App app{"pneutune-tune: tune the PPC-SMC position controller (and PI-D, PDD2 baselines) offline against ITAE"};
+  CLI::App app{
+      "pneutune-tune: tune the PPC-SMC position controller (and PI-D, PDD2 baselines) offline against ITAE"};
   app.set_version_flag("--version", std::string("pneutune-tune ") + pneutune::kVersion);
   app.require_subcommand(1);
   pneutune::app::AddSimulateCommand(app);

@@ -82,7 +82,8 @@ void RefuseOverwrite(const std::string& output, const std::vector<std::string>& 
     std::error_code ec2;
     const fs::path p = fs::weakly_canonical(fs::absolute(in, ec2), ec2);
     struct stat si {};
-    const bool same_inode = out_exists && ::stat(in.c_str(), &si) == 0 && si.st_dev == so.st_dev && si.st_ino == so.st_ino;
+    const bool same_inode =
+        out_exists && ::stat(in.c_str(), &si) == 0 && si.st_dev == so.st_dev && si.st_ino == so.st_ino;
     if (same_inode || (!ec && !ec2 && p == out)) {
       throw InputError(output + ": output would overwrite the input " + in + "; choose another --out");
     }

@@ -57,8 +57,8 @@ nlohmann::json ParseJson(const std::string& text, const std::string& source) {
       if (at != std::string::npos) where = LineColumn(text, at + 1);
     }
     const auto pos = what.find("number overflow");
-    throw InputError(source + ":" + where + ": invalid JSON: " + (pos == std::string::npos ? what : what.substr(pos)) +
-                     " (expected a finite number)");
+    throw InputError(source + ":" + where + ": invalid JSON: " +
+                     (pos == std::string::npos ? what : what.substr(pos)) + " (expected a finite number)");
   }
 }
 
@@ -86,7 +86,8 @@ std::string JsonObjectReader::Path(const std::string& key) const {
   return where_.empty() ? key : where_ + "." + key;
 }
 
-void JsonObjectReader::Fail(const std::string& key, const std::string& expected, const std::string& got) const {
+void JsonObjectReader::Fail(const std::string& key, const std::string& expected,
+                            const std::string& got) const {
   throw InputError(source_ + ": " + Path(key) + ": expected " + expected + ", got " + got);
 }
 

@@ -16,7 +16,9 @@ class CsvWriter {
   CsvWriter(const std::string& path, const std::vector<std::string>& header);
   /// Appends one row; `values.size()` must equal the header's width.
   void Row(std::span<const double> values);
-  void Row(std::initializer_list<double> values) { Row(std::span<const double>(values.begin(), values.size())); }
+  void Row(std::initializer_list<double> values) {
+    Row(std::span<const double>(values.begin(), values.size()));
+  }
   /// Flushes and renames into place.
   void Commit();
 
