@@ -3,7 +3,8 @@
 // differentiation (ceres::Jet through the simulator) and, for comparison, with central numeric
 // differences (ceres::DynamicNumericDiffCostFunction). Target for the AD fit: ≤ 10 s.
 // Counters: ceres_iterations, s_per_iteration, fit_seconds; the segment benchmarks give the cost
-// of one Jacobian of one 0.25 s segment (2,500 steps) both ways.
+// of one Jacobian of one 0.25 s segment (2,500 steps) both ways. BM_FitGolden3x3sInverseModel:
+// the same fit with the inverse-model residual (--method idim).
 
 #include <benchmark/benchmark.h>
 
@@ -25,10 +26,11 @@ const std::vector<pneutune::LogData>& GoldenLogs() {
   return logs;
 }
 
-void RunFit(benchmark::State& state, bool numeric) {
+void RunFit(benchmark::State& state, bool numeric, bool inverse = false) {
   pneutune::FitOptions o;
   o.num_threads = 1;
   o.numeric_diff = numeric;
+  if (inverse) o.method = pneutune::FitMethod::kInverseModel;
   pneutune::FitResult r;
   for (auto _ : state) {
     r = pneutune::Fit(GoldenLogs(), pneutune::PlantParams<double>{}, o);
@@ -43,6 +45,8 @@ void RunFit(benchmark::State& state, bool numeric) {
 
 void BM_FitGolden3x3sAutoDiff(benchmark::State& state) { RunFit(state, false); }
 void BM_FitGolden3x3sNumericDiff(benchmark::State& state) { RunFit(state, true); }
+// The same logs with --method idim (fit_seconds includes scoring every log by output error).
+void BM_FitGolden3x3sInverseModel(benchmark::State& state) { RunFit(state, false, true); }
 
 // One Jacobian of one 0.25 s segment (2,500 samples, 8 free parameters + 5 states + 5 next).
 void RunSegment(benchmark::State& state, bool numeric) {
@@ -79,5 +83,6 @@ void BM_FitSegmentJacobianNumericDiff(benchmark::State& state) { RunSegment(stat
 
 BENCHMARK(BM_FitGolden3x3sAutoDiff)->Unit(benchmark::kSecond)->Iterations(1);
 BENCHMARK(BM_FitGolden3x3sNumericDiff)->Unit(benchmark::kSecond)->Iterations(1);
+BENCHMARK(BM_FitGolden3x3sInverseModel)->Unit(benchmark::kSecond)->Iterations(1);
 BENCHMARK(BM_FitSegmentJacobianAutoDiff)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FitSegmentJacobianNumericDiff)->Unit(benchmark::kMillisecond);
