@@ -216,6 +216,20 @@ TEST_F(LogCsv, TimeNotStrictlyIncreasing) {
             ":4:5: time not strictly increasing: t = 0.5 after t = 0.5 on line 3");
 }
 
+TEST_F(LogCsv, TimeStepThatOverflows) {
+  // Both stamps are finite, their difference is not (a fuzz finding: it made the median
+  // interval infinite downstream). The message points at the second stamp.
+  const std::string msg = ErrorOf("t,u,y\n-1.7e308,0,0\n1.7e308,0,0\n1.71e308,0,0\n");
+  EXPECT_EQ(msg.rfind(":3:1: time step too large: t = 1.7e308", 0), 0u) << msg;
+  // The same through the in-memory parser (what the fuzzer drives).
+  try {
+    ParseLogCsv("t,u,y\n-1.7e308,0,0\n1.7e308,0,0\n1.71e308,0,0\n", "mem.csv");
+    ADD_FAILURE() << "no InputError";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("mem.csv:3:1: time step too large", 0), 0u) << e.what();
+  }
+}
+
 TEST_F(LogCsv, TooFewRows) {
   EXPECT_EQ(ErrorOf("t,u,y\n0,0,0\n1,0,0\n"),
             ":3:1: expected at least 3 data rows, got 2 (the data ends here)");
