@@ -33,7 +33,7 @@ foreach(_script ${_cli})
   get_filename_component(_name ${_script} NAME_WE)
   add_test(NAME cli.${_name}
            COMMAND ${CMAKE_COMMAND} -DIDENTIFY=$<TARGET_FILE:pneutune-identify>
-                   -DTUNE=$<TARGET_FILE:pneutune-tune> -DSRC=${PROJECT_SOURCE_DIR}
+                   -DTUNE=$<TARGET_FILE:pneutune-tune> -DSRC=${PROJECT_SOURCE_DIR} -DBUILD=${PROJECT_BINARY_DIR}
                    -DWORK=${CMAKE_CURRENT_BINARY_DIR}/cli_${_name} -P ${_script})
 endforeach()
 
