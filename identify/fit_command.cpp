@@ -161,8 +161,8 @@ void AddFitCommand(CLI::App& app) {
   auto a = std::make_shared<FitArgs>();
   auto* cmd = app.add_subcommand(
       "fit",
-      "Output-error fit of friction and valve parameters to one or many logs (Ceres, automatic "
-      "differentiation through the simulator, multiple shooting)");
+      "Fit friction and valve parameters to one or many logs (Ceres, automatic differentiation through "
+      "the model): output error with multiple shooting (default) or the inverse model (--method idim)");
   cmd->footer(
       "Prints per-parameter estimates with standard errors and 95 % intervals, the correlation matrix, "
       "parameters at a bound, the parameters these logs cannot determine, and per-log fit % "
@@ -204,7 +204,8 @@ void AddFitCommand(CLI::App& app) {
   cmd->add_option("--segment", a->segment, "Multiple-shooting segment length [s]; 0 = single shooting")
       ->capture_default_str();
   cmd->add_option("--decimate", a->decimate,
-                  "Use every k-th sample as a residual (every sample is simulated)")
+                  "Use every k-th sample as a residual (every sample is simulated); idim: residuals at "
+                  "least k samples apart (they are already every floor(f_s/f_c)-th)")
       ->capture_default_str();
   cmd->add_option("--loss", a->loss, "Robust loss on each y residual: none, huber, cauchy")
       ->capture_default_str();

@@ -760,6 +760,9 @@ void FitOptions::Validate() const {
   if (!(idim_cutoff_hz >= 0.0) || !std::isfinite(idim_cutoff_hz))
     bad("idim_cutoff_hz (--idim-cutoff)", "a frequency >= 0 Hz (0 = automatic)", idim_cutoff_hz);
   if (!(force_scale > 0.0) || !std::isfinite(force_scale)) bad("force_scale", "a force > 0 N", force_scale);
+  if (method == FitMethod::kOutputError && idim_cutoff_hz != 0.0) {
+    throw InputError("--idim-cutoff: applies to --method idim only");
+  }
   if (method == FitMethod::kInverseModel && numeric_diff) {
     throw InputError("--numeric-diff: applies to --method oe only (the benchmark comparison)");
   }
@@ -901,7 +904,7 @@ FitResult Fit(const std::vector<LogData>& logs, const PlantParams<double>& init,
         inverse ? FirstInverseModelFailure(inverse_data, m, options) : fp.FirstFailure(m);
     StageSummary st = mirror_failure.empty()
                           ? run_stage(set, name, m, &cur, primary_cost)
-                          : StageSummary{name, {}, 0, kNaN, kNaN, 0.0, "mirror point cannot be simulated"};
+                          : StageSummary{name, {}, 0, kNaN, kNaN, 0.0, "mirror point cannot be evaluated"};
     result.stages.push_back(st);
     result.pole_swap_cost = st.final_cost;
     result.pole_swap_taken = std::isfinite(st.final_cost) && st.final_cost < primary_cost;
@@ -994,7 +997,8 @@ FitResult Fit(const std::vector<LogData>& logs, const PlantParams<double>& init,
     for (int i = 0; i < nt; ++i) {
       if (d(i) <= 1e-12 * dmax) {
         determined[static_cast<std::size_t>(i)] = false;
-        notes[static_cast<std::size_t>(i)] = "no effect on y in these logs";
+        notes[static_cast<std::size_t>(i)] =
+            inverse ? "no effect on the force balance in these logs" : "no effect on y in these logs";
       } else {
         live.push_back(i);
       }
@@ -1032,7 +1036,8 @@ FitResult Fit(const std::vector<LogData>& logs, const PlantParams<double>& init,
             std::ostringstream os;
             os.precision(3);
             if (null_dir) {
-              os << "no effect on y in these logs (rank-deficient Jacobian)";
+              os << (inverse ? "no effect on the force balance" : "no effect on y")
+                 << " in these logs (rank-deficient Jacobian)";
             } else {
               os << "poorly determined: one residual sigma of cost moves it by " << mag
                  << (full[i].transform == ParamTransform::kLog ? " e-folds" : " scale units");
@@ -1168,7 +1173,20 @@ FitResult Fit(const std::vector<LogData>& logs, const PlantParams<double>& init,
       Built sb = fp.Build(cur, {});
       FitOptions quiet = options;
       quiet.progress = nullptr;
-      Solve(sb, quiet, "score");
+      const StageSummary sc = Solve(sb, quiet, "score");
+      if (!std::isfinite(sc.final_cost) || sc.termination.rfind("NO_CONVERGENCE", 0) == 0) {
+        result.warnings.push_back(
+            "scoring the logs by output error (segment states with the parameters held) did "
+            "not converge: " +
+            sc.termination + "; the fit % may understate the fit");
+      }
+    } else {
+      result.warnings.push_back("the fitted parameters cannot be replayed from the log's start: " +
+                                fp.FirstFailure(cur));
+    }
+    for (const auto& d : inverse_data.data) {
+      result.inverse_model.push_back({d->name, d->sample_rate_hz, d->cutoff_hz, d->residual_cutoff_hz,
+                                      d->decimation, d->edge, d->residual_at.size()});
     }
   }
   result.logs = fp.Score(cur);

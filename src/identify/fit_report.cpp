@@ -86,7 +86,14 @@ std::string FormatFitReport(const FitResult& r) {
   os << "\n  method: "
      << (inverse ? "inverse model (force balance along the filtered measured motion, IDIM)"
                  : "output error (multiple shooting)")
-     << "\n  cost " << Num(r.cost) << " (½Σr², r in units of "
+     << "\n";
+  for (const auto& im : r.inverse_model) {
+    os << "    " << im.name << ": f_s " << Num(im.sample_rate_hz, 6) << " Hz, position filter f_c "
+       << Num(im.cutoff_hz, 4) << " Hz, force-error filter f_r " << Num(im.residual_cutoff_hz, 4)
+       << " Hz, residuals 1 sample in " << im.decimation << ", " << im.edge << " samples dropped at each end, "
+       << im.residuals << " residuals\n";
+  }
+  os << "  cost " << Num(r.cost) << " (½Σr², r in units of "
      << Num(inverse ? r.options.force_scale : r.options.y_scale) << unit << "), residual sigma "
      << Num(r.sigma_hat, 4) << unit << ", " << r.iterations << " iterations, " << Num(r.seconds, 4) << " s ("
      << Num(r.iterations > 0 ? r.seconds / r.iterations : 0.0, 3) << " s/iteration)\n";
@@ -213,6 +220,19 @@ nlohmann::json FitSectionJson(const FitResult& r, const std::string& tool) {
   j["cost"] = JsonNum(r.cost);
   const bool inverse = r.options.method == FitMethod::kInverseModel;
   j["method"] = inverse ? "inverse-model" : "output-error";
+  if (inverse) {
+    nlohmann::json im = nlohmann::json::array();
+    for (const auto& l : r.inverse_model) {
+      im.push_back({{"log", l.name},
+                    {"sample_rate_hz", l.sample_rate_hz},
+                    {"cutoff_hz", l.cutoff_hz},
+                    {"residual_cutoff_hz", l.residual_cutoff_hz},
+                    {"decimation", l.decimation},
+                    {"edge_samples", l.edge},
+                    {"residuals", l.residuals}});
+    }
+    j["inverse_model"] = im;
+  }
   j[inverse ? "residual_sigma_N" : "residual_sigma_m"] = JsonNum(r.sigma_hat);
   j["iterations"] = r.iterations;
   j["seconds"] = r.seconds;

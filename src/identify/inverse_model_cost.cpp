@@ -33,17 +33,34 @@ double CentralDifference(const std::vector<double>& x, const std::vector<double>
 InverseModelData PrepareInverseModelData(const LogData& log, const std::string& name,
                                          const InverseModelConfig& cfg) {
   const std::size_t n = log.t.size();
-  if (n < 3) throw InputError(name + ": too short for an inverse-model fit");
-  if (log.irregular) {
-    throw InputError(name +
-                     ": --method idim needs uniformly sampled logs (its filters assume one sample rate); "
-                     "this log's sample intervals differ by more than 1 %");
+  if (n < 3 || log.u.size() != n || log.y.size() != n) {
+    throw InputError(name + ": too short for an inverse-model fit, or columns of different lengths");
+  }
+  // Sample rate and regularity from the time stamps themselves (a LogData built in code need not
+  // carry ReadLogCsv's median_dt and irregular flag).
+  std::vector<double> dts(n - 1);
+  for (std::size_t k = 0; k + 1 < n; ++k) dts[k] = log.t[k + 1] - log.t[k];
+  std::vector<double> sorted = dts;
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2),
+                   sorted.end());
+  const double median_dt = sorted[sorted.size() / 2];
+  if (!(median_dt > 0.0) || !std::isfinite(median_dt)) {
+    throw InputError(name + ": time stamps do not increase; cannot take a sample rate");
+  }
+  for (std::size_t k = 0; k < dts.size(); ++k) {
+    if (!(std::abs(dts[k] - median_dt) <= 0.01 * median_dt)) {
+      throw InputError(name +
+                       ": --method idim needs uniformly sampled logs (its filters assume one sample "
+                       "rate); the interval after t = " +
+                       FormatDouble(log.t[k]) + " s is " + FormatDouble(dts[k]) + " s, the median " +
+                       FormatDouble(median_dt) + " s (more than 1 % apart)");
+    }
   }
   InverseModelData d;
   d.name = name;
   d.t = log.t;
   d.u = log.u;
-  d.sample_rate_hz = 1.0 / log.median_dt;
+  d.sample_rate_hz = 1.0 / median_dt;
   d.cutoff_hz = cfg.cutoff_hz > 0.0 ? cfg.cutoff_hz : std::min(100.0, 0.1 * d.sample_rate_hz);
   if (!(d.cutoff_hz < 0.5 * d.sample_rate_hz)) {
     throw InputError(name + ": --idim-cutoff " + FormatDouble(d.cutoff_hz) +
@@ -51,9 +68,13 @@ InverseModelData PrepareInverseModelData(const LogData& log, const std::string& 
                      " Hz)");
   }
   d.residual_cutoff_hz = kResidualCutoffRatio * d.cutoff_hz;
-  d.decimation = std::max(cfg.min_decimation, static_cast<int>(std::floor(d.sample_rate_hz / d.cutoff_hz)));
-  d.decimation = std::max(d.decimation, 1);
-  d.edge = static_cast<std::size_t>(std::ceil(kEdgePeriods * d.sample_rate_hz / d.residual_cutoff_hz));
+  // In floating point first: a tiny cut-off makes both exceed any log (then "too short" below).
+  const double n_d = static_cast<double>(n);
+  const double decimation =
+      std::max(static_cast<double>(cfg.min_decimation), std::floor(d.sample_rate_hz / d.cutoff_hz));
+  d.decimation = static_cast<int>(std::clamp(decimation, 1.0, n_d));
+  d.edge = static_cast<std::size_t>(
+      std::min(std::ceil(kEdgePeriods * d.sample_rate_hz / d.residual_cutoff_hz), n_d));
 
   const ButterworthLowPass position_filter(d.cutoff_hz, d.sample_rate_hz);
   d.y = position_filter.FiltFilt(std::span<const double>(log.y));
@@ -142,7 +163,15 @@ bool InverseModelResidual::Evaluate(const T* theta, const T* start, T* residuals
   for (std::size_t k = 0; k < n; ++k) {
     const T v(d.v[k]);
     const T friction = fr.Force(z, v);
-    const T p_bar = k == 0 ? p_mean[0] : T(0.5) * (p_mean[k - 1] + p_mean[k]);
+    // â_k = (y_{k+2} − 2·y_k + y_{k−2})/(4·dt²) is a triangular mean of the acceleration over
+    // [t_{k−2}, t_{k+2}]; the piston force gets the same window over the step means:
+    // weights 1/8, 3/8, 3/8, 1/8 on the steps [k−2, k−1] … [k+1, k+2].
+    T p_bar;
+    if (k >= 2 && k + 2 < n) {
+      p_bar = T(0.125) * (p_mean[k - 2] + p_mean[k + 1]) + T(0.375) * (p_mean[k - 1] + p_mean[k]);
+    } else {
+      p_bar = k == 0 ? p_mean[0] : T(0.5) * (p_mean[k - 1] + p_mean[k]);
+    }
     e[k] = inertia * d.a[k] + prm.stage.k * d.y[k] + friction - four_S_d * p_bar;
     if (k + 1 < n) {
       const double dt = d.t[k + 1] - d.t[k];

@@ -159,9 +159,9 @@ TEST(EmpsFit, InverseModelReproducesPublishedIdimLs) {
   EXPECT_NEAR(Fv / 203.5034, 1.0, 0.03);
   EXPECT_NEAR(Fc / 20.3935, 1.0, 0.03);
   EXPECT_NEAR(offset / -3.1648, 1.0, 0.03);
-  // The published residual: error std 2.18 N (relative force error 4.08 %); ours is the same
-  // force error after the 40 Hz residual filter.
-  EXPECT_NEAR(r.sigma_hat, 2.18, 0.3);
+  // (Residual σ: 2.07 N here, after the 40 Hz force-error filter; the published 2.18 N error std
+  // is taken after MATLAB's decimation filter, a comparable but not identical quantity.)
+  std::printf("EMPS (inverse model): residual sigma %.3f N\n", r.sigma_hat);
   // Standard errors of the same order as the published ones (0.11 kg, 1.15 N·s/m, 0.10 N).
   for (const ParameterEstimate& e : r.estimates) EXPECT_TRUE(e.determined) << e.key;
   // Cross-test on the pulses file with these parameters (measured: free run 90.4 %, segments 99.94 %).

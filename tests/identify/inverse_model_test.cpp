@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <memory>
+#include <set>
 #include <vector>
 
 #include "pneutune/identify/butterworth.h"
@@ -132,6 +133,20 @@ TEST(InverseModelCost, JetJacobianMatchesCentralDifferences) {
     column_check(theta.data(), i, jt.data() + i, nt, keys[static_cast<std::size_t>(i)]);
   column_check(start.data(), 0, js.data(), 2, "p0");
   column_check(start.data(), 1, js.data() + 1, 2, "z0");
+
+  // No free parameters (scoring, the ScoreLog path): one block, the start; its Jacobian is the
+  // same as above, and a null Jacobian pointer for it is allowed.
+  const InverseModelResidual r0(at, {}, data, 1.0, InverseModelResidual::StartUnit(at));
+  const auto cost0 = MakeInverseModelCost(r0);
+  ASSERT_EQ(cost0->parameter_block_sizes().size(), 1u);
+  std::vector<double> res0(res.size()), js0(js.size());
+  const double* params0[] = {start.data()};
+  double* jac0[] = {js0.data()};
+  ASSERT_TRUE(cost0->Evaluate(params0, res0.data(), jac0));
+  for (std::size_t k = 0; k < res.size(); ++k) EXPECT_EQ(res0[k], res[k]);
+  for (std::size_t k = 0; k < js.size(); ++k) EXPECT_NEAR(js0[k], js[k], 1e-12 * (1 + std::abs(js[k])));
+  double* jac_null[] = {nullptr};
+  EXPECT_TRUE(cost0->Evaluate(params0, res0.data(), jac_null));
 }
 
 TEST(InverseModelCost, PreparationErrorsNameTheLog) {
@@ -145,9 +160,18 @@ TEST(InverseModelCost, PreparationErrorsNameTheLog) {
     EXPECT_NE(std::string(e.what()).find("golden.csv"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("--idim-cutoff"), std::string::npos) << e.what();
   }
+  // Irregular sampling is found from the time stamps (one interval 5 % long), not from a flag.
   LogData irregular = log;
-  irregular.irregular = true;
-  EXPECT_THROW(PrepareInverseModelData(irregular, "x", {}), InputError);
+  for (std::size_t k = 1000; k < irregular.t.size(); ++k) irregular.t[k] += 5e-6;
+  try {
+    PrepareInverseModelData(irregular, "jitter.csv", {});
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("jitter.csv: --method idim needs uniformly sampled logs"),
+              std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("t = 0.0999"), std::string::npos) << e.what();
+  }
   LogData short_log = log;
   short_log.t.resize(400);
   short_log.u.resize(400);
@@ -157,14 +181,18 @@ TEST(InverseModelCost, PreparationErrorsNameTheLog) {
     PrepareInverseModelData(short_log, "short.csv", ic);
     FAIL() << "expected InputError";
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("too short"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("short.csv: too short"), std::string::npos) << e.what();
   }
+  // A cut-off so low that the decimation and the edges exceed the log: "too short", no overflow.
+  ic.cutoff_hz = 1e-9;
+  EXPECT_THROW(PrepareInverseModelData(log, "x", ic), InputError);
   // Automatic cut-off: min(100 Hz, f_s/10); residuals every ⌊f_s/f_c⌋ samples.
   const InverseModelData d = PrepareInverseModelData(log, "x", {});
   EXPECT_DOUBLE_EQ(d.cutoff_hz, 100.0);
   EXPECT_DOUBLE_EQ(d.residual_cutoff_hz, 40.0);
   EXPECT_EQ(d.decimation, 100);
-  EXPECT_EQ(d.edge, 750u);
+  EXPECT_EQ(d.edge, static_cast<std::size_t>(std::ceil(3.0 * d.sample_rate_hz / 40.0)));  // 3 periods of f_r
+  EXPECT_NEAR(d.sample_rate_hz, 1e4, 1e-6);
 }
 
 FitOptions InverseOptions() {
@@ -240,6 +268,7 @@ TEST(InverseModelFit, NoisyLogsWithinTheirStandardErrorsOrTheDocumentedBias) {
   o.idim_cutoff_hz = 30.0;
   const FitResult r = Fit(logs, PlantParams<double>{}, o);
   ASSERT_TRUE(r.ok) << r.message << "\n" << FormatFitReport(r);
+  std::set<std::string> checked;
   for (const ParameterEstimate& e : r.estimates) {
     // Skipped: what the report marks as undetermined, or at a bound (vs runs to its lower bound
     // here: a Stribeck drop below 1e-5 m/s imitates the noise-driven force at rest).
@@ -247,6 +276,11 @@ TEST(InverseModelFit, NoisyLogsWithinTheirStandardErrorsOrTheDocumentedBias) {
     const double t = FreeKeyValue(truth, e.key);
     const double tol = std::max(4.0 * e.std_error, 0.03 * std::abs(t));
     EXPECT_NEAR(e.value, t, tol) << e.key << " std. error " << e.std_error;
+    checked.insert(e.key);
+  }
+  for (const char* key : {"sigma0", "sigma2", "Fc", "T_air", "K_air", "u_bias"}) {
+    EXPECT_TRUE(checked.count(key)) << key << " was not checked (undetermined or at a bound)\n"
+                                    << FormatFitReport(r);
   }
 }
 
@@ -261,6 +295,9 @@ TEST(InverseModelFit, OptionsThatDoNotApplyAreRejected) {
   o = InverseOptions();
   o.idim_cutoff_hz = -1.0;
   EXPECT_THROW(Fit(logs, PlantParams<double>{}, o), InputError);
+  FitOptions oe;  // output error with an inverse-model option
+  oe.idim_cutoff_hz = 50.0;
+  EXPECT_THROW(Fit(logs, PlantParams<double>{}, oe), InputError);
 }
 
 }  // namespace

@@ -117,6 +117,14 @@ struct StageSummary {
   std::string termination;
 };
 
+/// How the inverse-model fit prepared one log (what --idim-cutoff and the sample rate gave).
+struct InverseModelLogSummary {
+  std::string name;
+  double sample_rate_hz = 0.0, cutoff_hz = 0.0, residual_cutoff_hz = 0.0;
+  int decimation = 1;
+  std::size_t edge = 0, residuals = 0;
+};
+
 struct FitResult {
   bool ok = false;
   std::string message;  ///< why the fit failed (ok = false) or a one-line summary
@@ -138,6 +146,7 @@ struct FitResult {
   bool pole_swap_tried = false, pole_swap_taken = false, pole_swap_ambiguous = false;
   double pole_swap_cost = 0.0, primary_cost = 0.0;
   std::vector<std::string> warnings;
+  std::vector<InverseModelLogSummary> inverse_model;  ///< --method idim: one per log
   FitOptions options;
 };
 

@@ -9,8 +9,9 @@
 //   e_k = (m + T)·â_k + k·ŷ_k + F_r(z_k, h_k, v̂_k) − 4·S_d·p̄_k                     [N]
 // where z, h follow the friction model driven by v̂ (LuGreFilmFriction::Step, exact at the held
 // midpoint velocity), and p̄_k is the valve pressure driven by the logged u (ServoValve::Step,
-// zero-order hold), averaged over [t_{k−1}, t_{k+1}] — the window of the central difference, so
-// a noise-free replay of the simulator gives e ≈ 0 (O(dt²)).
+// zero-order hold), averaged with the window of the acceleration (â is the central difference of
+// the central difference: a triangular mean over [t_{k−2}, t_{k+2}]), so a noise-free replay of
+// the simulator gives e ≈ 0 (O(dt²)).
 // Each log has a start block [p_0, z_0] (scaled by start_unit), fitted like the output-error
 // fit's initial state: a log that starts with the valve cold (p_0 = 0) or the stage creeping at
 // rest carries its start for a long time (at 30 µm/s the bristles relax at σ0·|v|/g ≈ 1 1/s),
