@@ -90,8 +90,8 @@ std::string FormatFitReport(const FitResult& r) {
   for (const auto& im : r.inverse_model) {
     os << "    " << im.name << ": f_s " << Num(im.sample_rate_hz, 6) << " Hz, position filter f_c "
        << Num(im.cutoff_hz, 4) << " Hz, force-error filter f_r " << Num(im.residual_cutoff_hz, 4)
-       << " Hz, residuals 1 sample in " << im.decimation << ", " << im.edge << " samples dropped at each end, "
-       << im.residuals << " residuals\n";
+       << " Hz, residuals 1 sample in " << im.decimation << ", " << im.edge
+       << " samples dropped at each end, " << im.residuals << " residuals\n";
   }
   os << "  cost " << Num(r.cost) << " (½Σr², r in units of "
      << Num(inverse ? r.options.force_scale : r.options.y_scale) << unit << "), residual sigma "
