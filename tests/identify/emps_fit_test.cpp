@@ -152,7 +152,7 @@ TEST(EmpsFit, InverseModelReproducesPublishedIdimLs) {
       "(%+.2f %%)\n",
       M, 100 * (M / 95.1089 - 1), Fv, 100 * (Fv / 203.5034 - 1), Fc, 100 * (Fc / 20.3935 - 1), offset,
       100 * (offset / -3.1648 - 1));
-  // Acceptance (issue 4): all four within 3 % of the published IDIM-LS values. Measured: M −0.03 %,
+  // Acceptance (issue 4): all four within 3 % of the published IDIM-LS values. Measured: M −0.09 %,
   // Fv +1.85 %, Fc −1.32 %, offset +0.27 %; the rest is the decimation filter (Butterworth here,
   // MATLAB's Chebyshev there) and LuGre's 2 µm presliding in place of sign(q̇).
   EXPECT_NEAR(M / 95.1089, 1.0, 0.03);
