@@ -162,6 +162,15 @@ struct Built {
   std::vector<int> data_rows, cont_rows;       ///< per residual block
 };
 
+/// The free parameters' physical bounds as bounds on θ.
+void SetThetaBounds(Built& b) {
+  for (std::size_t i = 0; i < b.set.size(); ++i) {
+    const double lo = b.set[i].ThetaLower(), hi = b.set[i].ThetaUpper();
+    if (std::isfinite(lo)) b.problem->SetParameterLowerBound(b.theta.data(), static_cast<int>(i), lo);
+    if (std::isfinite(hi)) b.problem->SetParameterUpperBound(b.theta.data(), static_cast<int>(i), hi);
+  }
+}
+
 class ProgressCallback : public ceres::IterationCallback {
  public:
   ProgressCallback(std::ostream* out, std::string stage) : out_(out), stage_(std::move(stage)) {}
@@ -391,11 +400,7 @@ class FitProblem {
         }
       }
     }
-    for (std::size_t i = 0; i < set.size(); ++i) {
-      const double lo = set[i].ThetaLower(), hi = set[i].ThetaUpper();
-      if (std::isfinite(lo)) b.problem->SetParameterLowerBound(b.theta.data(), static_cast<int>(i), lo);
-      if (std::isfinite(hi)) b.problem->SetParameterUpperBound(b.theta.data(), static_cast<int>(i), hi);
-    }
+    SetThetaBounds(b);
     return b;
   }
 
@@ -513,11 +518,7 @@ Built BuildInverseModel(InverseModelLogs& logs, const PlantParams<double>& p,
                                                                              std::vector<int>{0}));
     }
   }
-  for (std::size_t i = 0; i < set.size(); ++i) {
-    const double lo = set[i].ThetaLower(), hi = set[i].ThetaUpper();
-    if (std::isfinite(lo)) b.problem->SetParameterLowerBound(b.theta.data(), static_cast<int>(i), lo);
-    if (std::isfinite(hi)) b.problem->SetParameterUpperBound(b.theta.data(), static_cast<int>(i), hi);
-  }
+  SetThetaBounds(b);
   return b;
 }
 
