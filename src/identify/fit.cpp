@@ -37,8 +37,8 @@
 //
 // The inverse-model method (FitMethod::kInverseModel, inverse_model_cost.h) replaces the
 // segments by one force-balance residual block (and one start block) per log. It needs no
-// shooting and no staging: its residuals are smooth in θ and, for the parameters that enter
-// linearly (m, σ2, Fc, K_air), the cost is quadratic. It runs as one stage. The pole swap is
+// shooting and no staging: its residuals are smooth in θ and (nearly) linear in the force
+// parameters m, σ2, Fc, K_air, u_bias. It runs as one stage. The pole swap is
 // still tried: the linear part of the equation error, (m·s + σ2)·v − K/(1 + T_air·s)·u, vanishes
 // on noise-free data for the mirrored point (T_air ↔ m/σ2, forces scaled) as well, and only the
 // Coulomb term tells them apart. The segments are used afterwards, with θ fixed, to score every
