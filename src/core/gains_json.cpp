@@ -15,12 +15,7 @@ namespace {
 constexpr std::array<std::string_view, 7> kExtraSections = {"reading",     "notes",      "tuning", "name",
                                                             "description", "provenance", "export"};
 
-bool IsExtraSection(std::string_view key) {
-  for (const auto k : kExtraSections) {
-    if (k == key) return true;
-  }
-  return false;
-}
+bool IsExtraSection(std::string_view key) { return IsOneOf(key, kExtraSections); }
 
 std::string Quote(const std::string& s) { return "\"" + s + "\""; }
 
@@ -106,10 +101,7 @@ GainsFile ReadGainsFile(const std::string& path) {
   GainsFile f;
   f.path = path;
   f.spec = GainsFromJson(j, path);
-  for (const auto key : kExtraSections) {
-    const std::string k(key);
-    if (j.contains(k)) f.extra[k] = j.at(k);
-  }
+  f.extra = PickSections(j, kExtraSections);
   return f;
 }
 

@@ -37,6 +37,19 @@ std::string LineColumn(const std::string& text, std::size_t byte) {
 }
 }  // namespace
 
+bool IsOneOf(std::string_view key, std::span<const std::string_view> keys) {
+  return std::find(keys.begin(), keys.end(), key) != keys.end();
+}
+
+nlohmann::json PickSections(const nlohmann::json& j, std::span<const std::string_view> keys) {
+  nlohmann::json out = nlohmann::json::object();
+  for (const auto key : keys) {
+    const std::string k(key);
+    if (j.contains(k)) out[k] = j.at(k);
+  }
+  return out;
+}
+
 nlohmann::json ParseJson(const std::string& text, const std::string& source) {
   try {
     return nlohmann::json::parse(text);

@@ -17,12 +17,7 @@ namespace {
 // verbatim. "fit" is written by `pneutune-identify fit` (SPEC §5).
 constexpr std::array<std::string_view, 4> kExtraSections = {"fit", "name", "description", "provenance"};
 
-bool IsExtraSection(std::string_view key) {
-  for (const auto k : kExtraSections) {
-    if (k == key) return true;
-  }
-  return false;
-}
+bool IsExtraSection(std::string_view key) { return IsOneOf(key, kExtraSections); }
 
 // Checks one parameter and produces "<source>: <group>.<key>: expected <what>, got <value>".
 class Checker {
@@ -162,10 +157,7 @@ PlantFile ReadPlantFile(const std::string& path) {
   PlantFile file;
   file.path = path;
   file.params = PlantFromJson(j, path);
-  for (const auto key : kExtraSections) {
-    const std::string k(key);
-    if (j.contains(k)) file.extra[k] = j.at(k);
-  }
+  file.extra = PickSections(j, kExtraSections);
   return file;
 }
 

@@ -5,6 +5,7 @@
 #include <functional>
 #include <initializer_list>
 #include <nlohmann/json.hpp>
+#include <span>
 #include <string>
 #include <string_view>
 
@@ -14,6 +15,12 @@ namespace pneutune {
 nlohmann::json ParseJson(const std::string& text, const std::string& source);
 /// ReadFile + ParseJson.
 nlohmann::json ReadJsonFile(const std::string& path);
+
+/// Whether `key` is one of `keys`.
+bool IsOneOf(std::string_view key, std::span<const std::string_view> keys);
+/// The top-level members of the object `j` named in `keys`, verbatim, as one object (empty if
+/// none): the optional sections a parameter file carries besides its parameters.
+nlohmann::json PickSections(const nlohmann::json& j, std::span<const std::string_view> keys);
 
 /// A JSON object being read: tracks the keys it was asked for so Finish() can reject the rest.
 class JsonObjectReader {
