@@ -10,6 +10,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
 
 #include "../identify/synthetic_logs.h"
 #include "pneutune/identify/fit.h"
@@ -65,6 +68,23 @@ void BM_FitFiveFromPlus30(benchmark::State& state) {
     }
     return l;
   }();
+  // PNEUTUNE_PEER_LOGS_DIR set: the three logs go to <dir>/fit_five_{0,1,2}.csv (t,u,y) for the
+  // Python peer (tests/bench/peer/run_fit_five_peer.sh).
+  if (const char* dir = std::getenv("PNEUTUNE_PEER_LOGS_DIR"); dir != nullptr && *dir != '\0') {
+    for (std::size_t i = 0; i < logs.size(); ++i) {
+      const std::string path = std::string(dir) + "/fit_five_" + std::to_string(i) + ".csv";
+      std::FILE* f = std::fopen(path.c_str(), "w");
+      if (f == nullptr) {
+        state.SkipWithError(("cannot write " + path).c_str());
+        return;
+      }
+      std::fputs("t,u,y\n", f);
+      for (std::size_t k = 0; k < logs[i].t.size(); ++k) {
+        std::fprintf(f, "%.17g,%.17g,%.17g\n", logs[i].t[k], logs[i].u[k], logs[i].y[k]);
+      }
+      std::fclose(f);
+    }
+  }
   const pneutune::PlantParams<double> truth;
   pneutune::PlantParams<double> init = truth;
   init.friction.sigma2 *= 1.3;
