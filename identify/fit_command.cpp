@@ -14,6 +14,7 @@
 
 #include "commands.h"
 #include "log_options.h"
+#include "pneutune/identify/continuity_tightening.h"
 #include "pneutune/identify/fit.h"
 #include "pneutune/identify/fit_plot.h"
 #include "pneutune/io/atomic_file.h"
@@ -44,6 +45,7 @@ struct FitArgs {
   double loss_scale = FitOptions{}.loss_scale;
   double y_scale = FitOptions{}.y_scale;
   double continuity_weight = FitOptions{}.continuity_weight;
+  double tighten = 0.0;
   double max_step = SimOptions{}.max_step;
   double min_fit = FitOptions{}.min_fit_percent;
   int max_iterations = FitOptions{}.max_iterations;
@@ -114,6 +116,9 @@ void RunFit(const FitArgs& a) {
   // covariance) are reported by the fit itself in plain words.
   FLAGS_minloglevel = google::GLOG_ERROR;
   const FitOptions options = MakeOptions(a);
+  if (a.tighten != 0.0 && !(a.tighten > 1.0)) {
+    throw InputError("--tighten: expected a factor > 1 (0 = off), got " + FormatDouble(a.tighten));
+  }
   std::vector<std::string> inputs = a.logs;
   inputs.push_back(a.plant);
   inputs.insert(inputs.end(), a.validate.begin(), a.validate.end());
@@ -129,7 +134,9 @@ void RunFit(const FitArgs& a) {
   std::vector<LogData> logs = ReadLogs(a.logs, a.log_format, plant.params);
   std::vector<LogData> held_out = ReadLogs(a.validate, a.log_format, plant.params);
 
-  FitResult r = Fit(logs, plant.params, options);
+  if (a.tighten != 0.0 && !(a.tighten > 1.0))
+    throw InputError("--tighten: expected a factor > 1, got " + std::to_string(a.tighten));
+  FitResult r = TightenContinuity(logs, Fit(logs, plant.params, options), a.tighten);
   for (auto& l : r.logs) l.sha256 = Sha256File(l.path);
   if (r.ok) {
     for (const auto& v : held_out) {
@@ -245,6 +252,12 @@ void AddFitCommand(CLI::App& app) {
   cmd->add_option("--continuity-weight", a->continuity_weight,
                   "Stiffness of the segment continuity residuals")
       ->capture_default_str();
+  cmd->add_option(
+         "--tighten", a->tighten,
+         "After convergence, refit with the continuity weight multiplied by this factor (e.g. 30): "
+         "the segments then act as one trajectory, and the estimates and standard errors reach "
+         "those of a single-shooting fit (2-5x smaller on closed-loop logs; costs ~10 more iterations)")
+      ->type_name("FACTOR");
   cmd->add_option("--initial-state", a->initial_state,
                   "auto: per log, rest unless its first 5 ms show motion, then free; rest: at rest with the "
                   "valve settled (y0, p0 fitted); free: in motion (y0, v0, p0 fitted, friction sliding)")

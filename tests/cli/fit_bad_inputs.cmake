@@ -62,6 +62,8 @@ endfunction()
 
 run_case(free-unknown 2 "'bogus'" --plant "${plant}" --log "${good}" --free sigma2,bogus --out "${WORK}/free-unknown-out.json")
 run_case(free-hardware 2 "u_max" --plant "${plant}" --log "${good}" --free sigma2,u_max --out "${WORK}/free-hardware-out.json")
+run_case(tighten-below-one 2 "--tighten" --plant "${plant}" --log "${good}" --tighten 0.5 --out "${WORK}/tighten-below-one-out.json")
+run_case(tighten-nan 2 "--tighten" --plant "${plant}" --log "${good}" --tighten nan --out "${WORK}/tighten-nan-out.json")
 run_case(bound-inverted 2 "lower < upper" --plant "${plant}" --log "${good}" --bound sigma2=300:100
          --out "${WORK}/bound-inverted-out.json")
 run_case(bound-not-free 2 "not in the free set" --plant "${plant}" --log "${good}" --free sigma2 --bound Fc=0.1:1
