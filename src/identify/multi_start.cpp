@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "pneutune/model/plant.h"
 
@@ -64,6 +65,28 @@ bool PoleSwapped(const PlantParams<double>& p, const std::vector<FreeParameter>&
     if (v < f.lower || v > f.upper) SetFreeKeyValue(out, f.key, std::clamp(v, f.lower, f.upper));
   }
   return true;
+}
+
+std::optional<PlantParams<double>> ScreenDesignStarts(ResidualModel& model, const PlantParams<double>& start,
+                                                      const std::vector<FreeParameter>& set, int count,
+                                                      StartScreen& screen) {
+  std::optional<PlantParams<double>> best;
+  double best_cost = std::numeric_limits<double>::quiet_NaN();
+  const std::vector<double> saved = model.SavedStarts();
+  const double c_start = model.ResetStarts(start);
+  model.RestoreStarts(saved);
+  screen.start_cost = c_start;
+  for (const PlantParams<double>& q : DesignStarts(start, set, count)) {
+    const double c = model.ResetStarts(q);
+    ++screen.screened;
+    if (c < c_start && !(c >= best_cost)) {
+      best_cost = c;
+      best = q;
+    }
+  }
+  model.RestoreStarts(saved);
+  screen.best_cost = best_cost;
+  return best;
 }
 
 }  // namespace pneutune

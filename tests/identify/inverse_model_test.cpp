@@ -219,7 +219,7 @@ TEST(InverseModelFit, RecoversGoldenParametersFromNoiseFreeLogs) {
   ASSERT_TRUE(r.ok) << r.message << "\n" << FormatFitReport(r);
   EXPECT_EQ(r.options.method, FitMethod::kInverseModel);
   EXPECT_EQ(r.stages.front().name, "inverse model");
-  EXPECT_TRUE(r.pole_swap_tried);  // the linear part has the mirrored zero too (fit.cpp)
+  EXPECT_TRUE(r.pole_swap_tried);  // the linear part has the mirrored zero too (inverse_model.cpp)
   EXPECT_FALSE(r.pole_swap_taken);
   EXPECT_NEAR(r.params.friction.sigma2 / truth.friction.sigma2, 1.0, 5e-3);
   EXPECT_NEAR(r.params.friction.Fc / truth.friction.Fc, 1.0, 1e-2);

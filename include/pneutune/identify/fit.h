@@ -2,7 +2,7 @@
 // Output-error identification of the plant from one or many logs (Ceres, automatic
 // differentiation through the simulator).
 //
-// Method (see src/identify/fit.cpp for the reasoning):
+// Method (src/identify/fit.cpp says where the reasoning behind each part is):
 // - Multiple shooting. Each log is cut into segments of `segment_length`; every segment starts
 //   from its own state block and the end of one segment is tied to the start of the next by
 //   weighted continuity residuals. A replay of 3 s of logged u through a stage that integrates

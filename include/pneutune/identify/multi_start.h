@@ -10,9 +10,12 @@
 // sequence (bases 2, 3, 5, ...): deterministic, the same for any thread count, and spread
 // evenly in the log-parameter box without the clumps of random draws.
 
+#include <optional>
 #include <vector>
 
+#include "pneutune/identify/fit.h"
 #include "pneutune/identify/free_parameters.h"
+#include "pneutune/identify/residual_model.h"
 #include "pneutune/model/plant_params.h"
 
 namespace pneutune {
@@ -29,6 +32,14 @@ double Halton(int index, int base);
 /// (the others as in center).
 std::vector<PlantParams<double>> DesignStarts(const PlantParams<double>& center,
                                               const std::vector<FreeParameter>& set, int count);
+
+/// Scores `count` design starts around `start` by the cost of their start states
+/// (ResidualModel::ResetStarts, no Jacobian) and returns the best one that beats `start`'s own,
+/// if any. The model's stored start states are left as they were. Fills screened, start_cost
+/// and best_cost (NaN: none beat the start) of `screen`.
+std::optional<PlantParams<double>> ScreenDesignStarts(ResidualModel& model, const PlantParams<double>& start,
+                                                      const std::vector<FreeParameter>& set, int count,
+                                                      StartScreen& screen);
 
 /// The point with valve pole and mechanical pole swapped: T_air' = (m+T)/σ2, σ2' = (m+T)/T_air,
 /// and every free force parameter scaled by σ2'/σ2 so the steady velocity per volt and the
