@@ -35,12 +35,8 @@ double Seconds(Clock::time_point a) { return std::chrono::duration<double>(Clock
 std::unique_ptr<ResidualModel> MakeResidualModel(const std::vector<const LogData*>& logs,
                                                  const PlantParams<double>& init, const FitOptions& options,
                                                  const std::vector<std::size_t>& index) {
-  switch (options.method) {
-    case FitMethod::kInverseModel:
-      return std::make_unique<InverseModel>(logs, init, options, index);
-    case FitMethod::kOutputError:
-      break;
-  }
+  if (options.method == FitMethod::kInverseModel)
+    return std::make_unique<InverseModel>(logs, init, options, index);
   return std::make_unique<OutputErrorModel>(logs, init, options, index);
 }
 

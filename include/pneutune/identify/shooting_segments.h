@@ -7,7 +7,7 @@
 // Continuity: w = continuity_weight·sqrt(residuals per segment) pulls each segment's end to the
 // next one's start. Each state component's continuity unit is the defect that moves y by about
 // one y_scale (y itself; v·τ; 4·S_d·p·T_air/σ2; z; h·Fs·L/σ2), so the weight means the same for
-// every component (output_error_model.h says why the default weight is 1).
+// every component (src/identify/output_error_model.cpp says why the default weight is 1).
 
 #include <array>
 #include <cstddef>
