@@ -95,7 +95,7 @@ std::vector<StagePlan> InverseModel::Stages(const std::vector<std::string>& free
   return {{"inverse model", std::set<std::string>(free.begin(), free.end())}};
 }
 
-double InverseModel::ResetStarts(const PlantParams<double>& p) {
+double InverseModel::ResetStarts(const PlantParams<double>& p, double /*ceiling*/) {
   for (std::size_t i = 0; i < start_.size(); ++i) start_[i] = Residual(i, p, {}).DefaultStart(p);
   return std::numeric_limits<double>::quiet_NaN();
 }

@@ -77,7 +77,11 @@ std::optional<PlantParams<double>> ScreenDesignStarts(ResidualModel& model, cons
   model.RestoreStarts(saved);
   screen.start_cost = c_start;
   for (const PlantParams<double>& q : DesignStarts(start, set, count)) {
-    const double c = model.ResetStarts(q);
+    // A point is taken only below both the start's cost and the best so far, and its walk stops
+    // once it reaches the lower of the two (segment costs are ≥ 0): the same choice as walking
+    // every point to the end, for a fraction of the work (most design points are far worse).
+    const double ceiling = std::isfinite(best_cost) ? std::min(c_start, best_cost) : c_start;
+    const double c = model.ResetStarts(q, ceiling);
     ++screen.screened;
     if (c < c_start && !(c >= best_cost)) {
       best_cost = c;

@@ -107,8 +107,8 @@ std::vector<StagePlan> OutputErrorModel::Stages(const std::vector<std::string>& 
   return PlanStages(free, strategy);
 }
 
-double OutputErrorModel::ResetStarts(const PlantParams<double>& p) {
-  return InitializeSegmentStarts(segments_, p, false);
+double OutputErrorModel::ResetStarts(const PlantParams<double>& p, double ceiling) {
+  return InitializeSegmentStarts(segments_, p, false, ceiling);
 }
 
 void OutputErrorModel::RefreshStarts(const PlantParams<double>& p) {

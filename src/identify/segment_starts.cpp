@@ -101,7 +101,8 @@ double SegmentCost(const ShootingSegments& segments, const Simulator<double>& si
 
 }  // namespace
 
-double InitializeSegmentStarts(ShootingSegments& segments, const PlantParams<double>& p, bool keep_current) {
+double InitializeSegmentStarts(ShootingSegments& segments, const PlantParams<double>& p, bool keep_current,
+                               double ceiling) {
   const Plant<double> plant(p);
   const Simulator<double> sim(plant, segments.options().sim);
   double total = 0.0;
@@ -130,6 +131,7 @@ double InitializeSegmentStarts(ShootingSegments& segments, const PlantParams<dou
     }
     segments.Store(L, 0, first);
     total += cost;
+    if (total >= ceiling) return total;
     if (L.segs.size() < 2) continue;
     const std::vector<PlantState<double>> observed =
         ObserverStates(plant, sim, L, segments.StoredState(plant, L, 0));
@@ -156,6 +158,7 @@ double InitializeSegmentStarts(ShootingSegments& segments, const PlantParams<dou
       segments.Store(L, s, chosen);
       end = chosen_end;
       total += best;
+      if (total >= ceiling) return total;
     }
   }
   return total;

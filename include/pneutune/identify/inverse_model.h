@@ -32,7 +32,8 @@ class InverseModel final : public ResidualModel {
   IdentificationProblem Build(const PlantParams<double>& p, const std::vector<FreeParameter>& set) override;
   std::string FirstFailure(const PlantParams<double>& p) const override;
   std::vector<StagePlan> Stages(const std::vector<std::string>& free, FitStrategy strategy) const override;
-  double ResetStarts(const PlantParams<double>& p) override;
+  double ResetStarts(const PlantParams<double>& p,
+                     double ceiling = std::numeric_limits<double>::infinity()) override;
   /// The start blocks are fitted with θ in the one stage: nothing to refresh.
   void RefreshStarts(const PlantParams<double>&) override {}
   std::vector<double> SavedStarts() const override;

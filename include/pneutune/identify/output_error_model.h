@@ -27,7 +27,8 @@ class OutputErrorModel final : public ResidualModel {
   IdentificationProblem Build(const PlantParams<double>& p, const std::vector<FreeParameter>& set) override;
   std::string FirstFailure(const PlantParams<double>& p) const override;
   std::vector<StagePlan> Stages(const std::vector<std::string>& free, FitStrategy strategy) const override;
-  double ResetStarts(const PlantParams<double>& p) override;
+  double ResetStarts(const PlantParams<double>& p,
+                     double ceiling = std::numeric_limits<double>::infinity()) override;
   void RefreshStarts(const PlantParams<double>& p) override;
   std::vector<double> SavedStarts() const override;
   void RestoreStarts(const std::vector<double>& saved) override;

@@ -11,6 +11,7 @@
 
 #include <ceres/problem.h>
 
+#include <limits>
 #include <memory>
 #include <set>
 #include <string>
@@ -61,8 +62,11 @@ class ResidualModel {
 
   /// Start states from the model at p, the stored ones discarded (a new starting point). Returns
   /// the cost Σr² they give at p (½-less, before the robust loss) when the method computes it on
-  /// the way (ScreensDesignStarts), NaN otherwise.
-  virtual double ResetStarts(const PlantParams<double>& p) = 0;
+  /// the way (ScreensDesignStarts), NaN otherwise. With a finite `ceiling` the method may stop as
+  /// soon as the cost reaches it and return what it has summed so far (≥ ceiling, the states
+  /// then only partly set): all a screening needs to know of a point that cannot win.
+  virtual double ResetStarts(const PlantParams<double>& p,
+                             double ceiling = std::numeric_limits<double>::infinity()) = 0;
 
   /// Start states refreshed between stages at the current estimate p, the stored ones competing.
   virtual void RefreshStarts(const PlantParams<double>& p) = 0;

@@ -13,6 +13,8 @@
 // The first segment starts from the data (RestState or SlidingState with y_0, v_0 from the
 // samples and the valve settled on u_0, or cold), or as stored when that is better.
 
+#include <limits>
+
 #include "pneutune/identify/shooting_segments.h"
 #include "pneutune/model/plant_params.h"
 
@@ -20,7 +22,10 @@ namespace pneutune {
 
 /// Sets every segment's start state at p. Returns the total of the chosen segments' costs
 /// (Σ r², data and continuity), the cost of the problem at p with these states up to the robust
-/// loss and a factor ½.
-double InitializeSegmentStarts(ShootingSegments& segments, const PlantParams<double>& p, bool keep_current);
+/// loss and a factor ½. The walk stops once the total reaches `ceiling` and returns the partial
+/// total (≥ ceiling; the later segments keep their states): the segment costs are ≥ 0, so the
+/// full total could only be larger.
+double InitializeSegmentStarts(ShootingSegments& segments, const PlantParams<double>& p, bool keep_current,
+                               double ceiling = std::numeric_limits<double>::infinity());
 
 }  // namespace pneutune
