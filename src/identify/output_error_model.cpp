@@ -7,10 +7,14 @@
 // their own fitted state, so every simulated trajectory stays within a small drift of the data
 // and the residuals are smooth functions of the parameters; continuity residuals
 // (shooting_segments.h) pull the segment ends together. With the default weight 1 the defects
-// at convergence are ~1 % of the noise (10 nm on 1 µm logs), so the estimate is the output-error
-// estimate of the whole log; a stiffer weight (10) gave the same estimates but made
-// Levenberg-Marquardt crawl for 100+ iterations along the near-constraint on closed-loop logs
-// with stick-slip hunting. A very weak weight (1e-3) decouples the segments: an L-step-ahead
+// at convergence are ~1 % of the noise (10 nm on 1 µm logs), so the fit follows the data as the
+// output-error fit of the whole log would; but the segment states keep that much freedom each,
+// and between them they take up part of the information on the parameters: on three 3 s
+// closed-loop logs the estimates spread 2.4× (σ2) to 5× (ΔF) wider than a single-shooting
+// fit's, and the standard errors say so. A stiffer weight from the start (10, 30) recovers that
+// but makes Levenberg-Marquardt crawl (100+ iterations on closed-loop logs with stick-slip
+// hunting; 75 against 21 from +30 %); from the converged fit it takes ~10
+// (continuity_tightening.h, `--tighten`). A very weak weight (1e-3) decouples the segments: an L-step-ahead
 // prediction-error fit, the right choice for long real logs whose model error would otherwise
 // show as drift (EMPS). Segments also parallelise (FitOptions::num_threads) and keep each Jet
 // sweep short.

@@ -7,8 +7,10 @@
 //   from its own state block and the end of one segment is tied to the start of the next by
 //   weighted continuity residuals. A replay of 3 s of logged u through a stage that integrates
 //   velocity drifts away from the log for small parameter errors; segments keep every
-//   trajectory near the data, so the cost is smooth in the parameters, and at convergence the
-//   continuity defects are ~1 % of the model error, i.e. the result is the output-error fit.
+//   trajectory near the data, so the cost is smooth in the parameters; at convergence the
+//   continuity defects are ~1 % of the noise. The segment states' remaining freedom costs
+//   precision (2–5× the single-shooting standard errors on closed-loop logs), which a last
+//   refit with stiffer continuity recovers (continuity_tightening.h).
 // - Staged fitting: valve, viscous and Coulomb parameters first, then the presliding stiffness,
 //   then the Stribeck drop ΔF, then vs and n, then the film dynamics (only the stages whose
 //   parameters are free run).
