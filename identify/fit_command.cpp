@@ -134,8 +134,6 @@ void RunFit(const FitArgs& a) {
   std::vector<LogData> logs = ReadLogs(a.logs, a.log_format, plant.params);
   std::vector<LogData> held_out = ReadLogs(a.validate, a.log_format, plant.params);
 
-  if (a.tighten != 0.0 && !(a.tighten > 1.0))
-    throw InputError("--tighten: expected a factor > 1, got " + std::to_string(a.tighten));
   FitResult r = TightenContinuity(logs, Fit(logs, plant.params, options), a.tighten);
   for (auto& l : r.logs) l.sha256 = Sha256File(l.path);
   if (r.ok) {

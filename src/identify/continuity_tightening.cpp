@@ -46,11 +46,6 @@ FitResult TightenContinuity(const std::vector<LogData>& logs, const FitResult& f
   r.iterations += first.iterations;
   r.seconds += first.seconds;
   r.initial = first.initial;
-  for (auto& e : r.estimates) {
-    for (const auto& f : first.estimates) {
-      if (f.key == e.key) e.initial = f.initial;
-    }
-  }
   r.start_screen = first.start_screen;
   r.pole_swap_tried = first.pole_swap_tried;
   r.pole_swap_taken = first.pole_swap_taken;
@@ -61,10 +56,13 @@ FitResult TightenContinuity(const std::vector<LogData>& logs, const FitResult& f
   r.options.pole_swap_restart = first.options.pole_swap_restart;
   r.options.strategy = first.options.strategy;
   for (const auto& w : first.warnings) r.warnings.push_back("first fit: " + w);
+  // The user's start for each parameter, and what the tightening did to its standard error.
   std::string change;
-  for (const auto& e : r.estimates) {
+  for (auto& e : r.estimates) {
     for (const auto& f : first.estimates) {
-      if (f.key == e.key && f.std_error > 0.0 && e.std_error > 0.0) {
+      if (f.key != e.key) continue;
+      e.initial = f.initial;
+      if (f.std_error > 0.0 && e.std_error > 0.0) {
         change += (change.empty() ? "" : ", ") + (e.key == "dF" ? std::string("Fs-Fc") : e.key) + " ×" +
                   Num(e.std_error / f.std_error, 2);
       }
