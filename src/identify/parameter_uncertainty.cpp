@@ -93,70 +93,61 @@ Identifiability JudgeIdentifiability(const std::vector<FreeParameter>& set, cons
   return {std::move(determined), std::move(notes)};
 }
 
-/// Covariance of θ in residual variance s2 (NaN where not available); sets covariance_ok and
-/// covariance_note of `result`.
-Eigen::MatrixXd CovarianceOfTheta(IdentificationProblem& fin, const MarginalInformation& info,
-                                  const std::vector<bool>& determined, double s2, int num_threads,
-                                  FitResult& result) {
-  const int nt = static_cast<int>(fin.set.size());
+/// Covariance of θ in residual variance s2 (NaN where not available): s2·S⁻¹, S the marginal
+/// information. S is the Schur complement of JᵀJ on θ, so S⁻¹ is the θ block of (JᵀJ)⁻¹ — what
+/// ceres::Covariance computes from the same Jacobian, obtained without a second factorization of
+/// the whole problem (SPARSE_QR over θ and every start state cost ~10 % of a fit) and independent
+/// of where the parameter blocks sit in memory (Ceres orders its columns by address, so two fits
+/// in one process could differ in the last digits). Full rank when the normalised S has no
+/// eigenvalue below kRankTolerance of its largest — the threshold JudgeIdentifiability calls a
+/// null direction (σ_min/σ_max = 1e-6 on J: below it S⁻¹ keeps fewer than 4 digits) — else over
+/// the determined parameters with the rest held. Sets covariance_ok and covariance_note.
+Eigen::MatrixXd CovarianceOfTheta(const MarginalInformation& info, const std::vector<bool>& determined,
+                                  double s2, FitResult& result) {
+  constexpr double kRankTolerance = 1e-12;
+  const int nt = static_cast<int>(determined.size());
   Eigen::MatrixXd cov_theta = Eigen::MatrixXd::Constant(nt, nt, kNaN);
-  // Covariance from Ceres, on the determined parameters (the rest held).
-  auto ceres_cov = [&](const std::vector<bool>& det) -> bool {
-    std::vector<int> held;
-    for (int i = 0; i < nt; ++i) {
-      if (!det[static_cast<std::size_t>(i)]) held.push_back(i);
+  if (!info.ok || nt == 0) {
+    result.covariance_note = "no information matrix at the estimate";
+    return cov_theta;
+  }
+  // s2·S⁻¹ over the parameters `live`, by the eigendecomposition of the normalised S
+  // (D⁻¹·S·D⁻¹, D = √diag S), whose eigenvalues also judge the rank; false if not of full rank.
+  auto invert = [&](const std::vector<int>& live) -> bool {
+    const int nl = static_cast<int>(live.size());
+    if (nl == 0) return false;
+    Eigen::VectorXd d(nl);
+    for (int a = 0; a < nl; ++a) d(a) = std::sqrt(std::max(info.S(live[a], live[a]), 0.0));
+    if (!(d.minCoeff() > 0.0)) return false;
+    Eigen::MatrixXd R(nl, nl);
+    for (int a = 0; a < nl; ++a) {
+      for (int c = 0; c < nl; ++c) R(a, c) = info.S(live[a], live[c]) / (d(a) * d(c));
     }
-    if (static_cast<int>(held.size()) == nt) return false;
-    if (!held.empty()) fin.problem->SetManifold(fin.theta.data(), new ceres::SubsetManifold(nt, held));
-    ceres::Covariance::Options co;
-    co.algorithm_type = ceres::SPARSE_QR;
-    co.num_threads = num_threads;
-    ceres::Covariance cov(co);
-    if (!cov.Compute(std::vector<const double*>{fin.theta.data()}, fin.problem.get())) return false;
-    std::vector<double> c(static_cast<std::size_t>(nt * nt));
-    if (!cov.GetCovarianceBlock(fin.theta.data(), fin.theta.data(), c.data())) return false;
-    for (int i = 0; i < nt; ++i) {
-      for (int j = 0; j < nt; ++j) {
-        const bool live = det[static_cast<std::size_t>(i)] && det[static_cast<std::size_t>(j)];
-        cov_theta(i, j) = live ? c[static_cast<std::size_t>(i * nt + j)] * s2 : kNaN;
-      }
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(R);
+    if (es.info() != Eigen::Success) return false;
+    const Eigen::VectorXd lam = es.eigenvalues();
+    if (!(lam.minCoeff() > kRankTolerance * lam.maxCoeff())) return false;
+    const Eigen::MatrixXd Rinv = es.eigenvectors() * lam.cwiseInverse().asDiagonal() * es.eigenvectors().transpose();
+    for (int a = 0; a < nl; ++a) {
+      for (int c = 0; c < nl; ++c) cov_theta(live[a], live[c]) = s2 * Rinv(a, c) / (d(a) * d(c));
     }
     return true;
   };
-  std::vector<bool> all_true(static_cast<std::size_t>(nt), true);
-  if (ceres_cov(all_true)) {
+  std::vector<int> all, det;
+  for (int i = 0; i < nt; ++i) {
+    all.push_back(i);
+    if (determined[static_cast<std::size_t>(i)]) det.push_back(i);
+  }
+  if (invert(all)) {
     result.covariance_ok = true;
-    result.covariance_note = "ceres::Covariance (SPARSE_QR), full rank";
-  } else if (ceres_cov(determined)) {
+    result.covariance_note = "inverse of the marginal information (start states eliminated), full rank";
+  } else if (det.size() < all.size() && invert(det)) {
     result.covariance_ok = true;
     result.covariance_note =
-        "ceres::Covariance (SPARSE_QR) is rank-deficient over the full free set; computed with the "
-        "undetermined parameters held";
+        "the marginal information is rank-deficient over the full free set; inverted over the determined "
+        "parameters with the undetermined ones held";
   } else {
-    result.covariance_note = "ceres::Covariance failed (rank-deficient Jacobian)";
-    if (info.ok) {
-      // Fall back to the inverse of the marginal information over the determined parameters.
-      std::vector<int> live;
-      for (int i = 0; i < nt; ++i) {
-        if (determined[static_cast<std::size_t>(i)]) live.push_back(i);
-      }
-      Eigen::MatrixXd Sl(live.size(), live.size());
-      for (std::size_t a = 0; a < live.size(); ++a) {
-        for (std::size_t c = 0; c < live.size(); ++c) Sl(a, c) = info.S(live[a], live[c]);
-      }
-      const Eigen::LDLT<Eigen::MatrixXd> ldlt(Sl);
-      const Eigen::MatrixXd Cl =
-          (ldlt.info() == Eigen::Success && ldlt.isPositive()
-               ? Eigen::MatrixXd(ldlt.solve(Eigen::MatrixXd::Identity(Sl.rows(), Sl.cols())))
-               : Eigen::MatrixXd(Sl.completeOrthogonalDecomposition().pseudoInverse())) *
-          s2;
-      for (std::size_t a = 0; a < live.size(); ++a) {
-        for (std::size_t c = 0; c < live.size(); ++c) cov_theta(live[a], live[c]) = Cl(a, c);
-      }
-      result.covariance_ok = !live.empty();
-      result.covariance_note +=
-          "; standard errors from the inverse of the marginal information of the determined parameters";
-    }
+    result.covariance_note = "the marginal information is rank-deficient (no covariance)";
   }
   return cov_theta;
 }
@@ -195,8 +186,12 @@ MarginalInformation EvaluateMarginalInformation(IdentificationProblem& b) {
   Eigen::MatrixXd S = A.topLeftCorner(nt, nt);
   if (ns > 0 && nt > 0) {
     Eigen::MatrixXd Ass = A.bottomRightCorner(ns, ns);
-    // Tiny ridge (1e-12 of the mean diagonal) so an unobservable state cannot make this fail.
-    Ass.diagonal().array() += 1e-12 * Ass.diagonal().mean() + 1e-300;
+    // A ridge of 1e-14 of each state's own diagonal (and 1e-300, so that a state with no effect
+    // at all stays invertible): relative, because the states' information spans many decades and
+    // a ridge scaled by the mean diagonal overrode the weakly observed ones (it moved correlations
+    // in their third digit against the factorization of the whole Jacobian).
+    Ass.diagonal().array() *= 1.0 + 1e-14;
+    Ass.diagonal().array() += 1e-300;
     const Eigen::LDLT<Eigen::MatrixXd> ldlt(Ass);
     S -= A.topRightCorner(nt, ns) * ldlt.solve(A.bottomLeftCorner(ns, nt));
   }
@@ -213,7 +208,7 @@ void EstimateUncertainty(IdentificationProblem& fin, const MarginalInformation& 
       JudgeIdentifiability(fin.set, info, s2, observed, options.undetermined_rel_error);
   const std::vector<bool>& determined = id.determined;
   const std::vector<std::string>& notes = id.notes;
-  const Eigen::MatrixXd cov_theta = CovarianceOfTheta(fin, info, determined, s2, options.num_threads, result);
+  const Eigen::MatrixXd cov_theta = CovarianceOfTheta(info, determined, s2, result);
 
   // Estimates, intervals, bounds.
   result.correlation.assign(static_cast<std::size_t>(nt),

@@ -22,7 +22,7 @@ mkdir -p "$build"
 # Eigen assumes glibc's malloc is 16-byte aligned except under __SANITIZE_ADDRESS__, where it
 # switches to its own offset allocator. The prebuilt libceres uses plain malloc/free, and the
 # inline Eigen functions they share are merged at link time, so a matrix allocated by our code
-# and freed inside Ceres (Covariance::GetCovarianceBlock) is a bad-free. Keep Eigen's choice
+# and freed inside Ceres is a bad-free (it was seen in Covariance::GetCovarianceBlock). Keep Eigen's choice
 # the same as in libceres: ASan's malloc is 16-byte aligned too. MPI stays out of this build:
 # the unit tests never start MPI (its paths are tested by cli.optimize_mpi in the main build), and
 # a sanitizer report from inside the prebuilt OpenMPI would not be ours to fix.

@@ -18,9 +18,9 @@
 //   nearly coincide and swapping them fits almost as well; the first stage (and, unless that
 //   contest was clear, the last) is re-run from the mirrored point and the lower cost wins (the
 //   report says when the two are too close to tell).
-// - Covariance: ceres::Covariance (SPARSE_QR) for the free parameters, and the information matrix
-//   of the free parameters with the segment states eliminated, whose near-null directions name
-//   the parameters that these logs cannot determine.
+// - Covariance: the inverse of the information matrix of the free parameters with the segment
+//   states eliminated (the θ block of (JᵀJ)⁻¹), whose near-null directions also name the
+//   parameters that these logs cannot determine.
 
 #include <iosfwd>
 #include <nlohmann/json.hpp>
