@@ -127,7 +127,8 @@ Eigen::MatrixXd CovarianceOfTheta(const MarginalInformation& info, const std::ve
     if (es.info() != Eigen::Success) return false;
     const Eigen::VectorXd lam = es.eigenvalues();
     if (!(lam.minCoeff() > kRankTolerance * lam.maxCoeff())) return false;
-    const Eigen::MatrixXd Rinv = es.eigenvectors() * lam.cwiseInverse().asDiagonal() * es.eigenvectors().transpose();
+    const Eigen::MatrixXd Rinv =
+        es.eigenvectors() * lam.cwiseInverse().asDiagonal() * es.eigenvectors().transpose();
     for (int a = 0; a < nl; ++a) {
       for (int c = 0; c < nl; ++c) cov_theta(live[a], live[c]) = s2 * Rinv(a, c) / (d(a) * d(c));
     }

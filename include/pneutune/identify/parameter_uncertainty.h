@@ -1,8 +1,8 @@
 #pragma once
 // The uncertainty of a fitted θ: the information matrix of θ with the start states eliminated,
 // the parameters these logs cannot determine (its near-null directions), the covariance (the
-// inverse of that information), standard errors, 95 % intervals and correlations. (The file schema of these numbers is
-// io/fit_uncertainty.h.)
+// inverse of that information), standard errors, 95 % intervals and correlations. (The file
+// schema of these numbers is io/fit_uncertainty.h.)
 
 #include <Eigen/Core>
 #include <string>
