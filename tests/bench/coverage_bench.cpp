@@ -4,7 +4,9 @@
 // the fraction of 95 % intervals that contain the truth, per parameter of the default free set.
 // For calibrated intervals it is 95 % up to the binomial spread (±3.4 % at 40 seeds); the
 // identification issue asks 90–99 %.
-//   PNEUTUNE_COVERAGE_SEEDS  number of seeds (default 40)
+//   PNEUTUNE_COVERAGE_SEEDS    number of seeds (default 40)
+//   PNEUTUNE_COVERAGE_TIGHTEN  continuity tightening factor after the fit, as `fit --tighten`
+//                              (default 0: none)
 // Counters: coverage_<key> per parameter, coverage_all (all eight at once), verdict_ok_fraction.
 
 #include <benchmark/benchmark.h>
@@ -15,6 +17,7 @@
 #include <string>
 
 #include "../identify/synthetic_logs.h"
+#include "pneutune/identify/continuity_tightening.h"
 #include "pneutune/identify/fit.h"
 
 namespace {
@@ -22,6 +25,8 @@ namespace {
 void BM_IntervalCoverage(benchmark::State& state) {
   const char* env = std::getenv("PNEUTUNE_COVERAGE_SEEDS");
   const int seeds = env != nullptr ? std::max(1, std::atoi(env)) : 40;
+  const char* tighten_env = std::getenv("PNEUTUNE_COVERAGE_TIGHTEN");
+  const double tighten = tighten_env != nullptr ? std::atof(tighten_env) : 0.0;
   const pneutune::PlantParams<double> truth = pneutune::testing::GoldenTruth();
   std::map<std::string, int> hit;
   int all = 0, ok = 0, n = 0;
@@ -32,7 +37,8 @@ void BM_IntervalCoverage(benchmark::State& state) {
           pneutune::testing::ClosedLoopLog(truth, -2e-3, 2.0, 1e-4, 1e-6, 1001 + 2 * seed)};
       pneutune::FitOptions o;
       o.num_threads = 2;
-      const pneutune::FitResult r = pneutune::Fit(logs, pneutune::PlantParams<double>{}, o);
+      const pneutune::FitResult r =
+          pneutune::TightenContinuity(logs, pneutune::Fit(logs, pneutune::PlantParams<double>{}, o), tighten);
       ++n;
       if (r.verdict == pneutune::FitVerdict::kOk) ++ok;
       bool every = true;
