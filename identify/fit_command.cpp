@@ -17,6 +17,7 @@
 #include "pneutune/identify/continuity_tightening.h"
 #include "pneutune/identify/fit.h"
 #include "pneutune/identify/fit_plot.h"
+#include "pneutune/identify/profile_likelihood.h"
 #include "pneutune/io/atomic_file.h"
 #include "pneutune/io/error.h"
 #include "pneutune/io/json_fields.h"
@@ -37,7 +38,7 @@ constexpr int kFitNotTrustedExit = 3;
 struct FitArgs {
   LogReadArgs log_format;
   std::string plant, out, free, plot, loss = "none", initial_state = "auto", strategy = "staged",
-                                      method = "oe", report;
+                                      method = "oe", report, profile;
   std::vector<std::string> logs, bounds, validate;
   double segment = FitOptions{}.segment_length;
   int decimate = 1;
@@ -52,6 +53,7 @@ struct FitArgs {
   int threads = 0;
   int starts = FitOptions{}.design_starts;
   bool no_pole_swap = false, numeric_diff = false, quiet = false;
+  bool profile_given = false;  ///< --profile was on the command line (an empty value is an error)
 };
 
 RobustLoss ParseLoss(const std::string& s) {
@@ -119,6 +121,9 @@ void RunFit(const FitArgs& a) {
   if (a.tighten != 0.0 && !(a.tighten > 1.0)) {
     throw InputError("--tighten: expected a factor > 1 (0 = off), got " + FormatDouble(a.tighten));
   }
+  ProfileOptions profile;
+  if (a.profile_given) profile.keys = ParseProfileKeys(a.profile, options.CanonicalFree());
+  profile.progress = a.quiet ? nullptr : &std::cerr;
   std::vector<std::string> inputs = a.logs;
   inputs.push_back(a.plant);
   inputs.insert(inputs.end(), a.validate.begin(), a.validate.end());
@@ -135,6 +140,7 @@ void RunFit(const FitArgs& a) {
   std::vector<LogData> held_out = ReadLogs(a.validate, a.log_format, plant.params);
 
   FitResult r = TightenContinuity(logs, Fit(logs, plant.params, options), a.tighten);
+  ProfileLikelihood(logs, r, profile);
   for (auto& l : r.logs) l.sha256 = Sha256File(l.path);
   if (r.ok) {
     for (const auto& v : held_out) {
@@ -256,6 +262,13 @@ void AddFitCommand(CLI::App& app) {
          "the segments then act as one trajectory, and the estimates and standard errors reach "
          "those of a single-shooting fit (2-5x smaller on closed-loop logs; costs ~10 more iterations)")
       ->type_name("FACTOR");
+  auto* profile_option = cmd->add_option(
+      "--profile", a->profile,
+      "After the fit, profile-likelihood 95 % intervals for these free parameters (comma-separated, or "
+      "all): each parameter held at trial values on either side, the others and the start states "
+      "refitted, until the cost has risen by 1.9207 residual variances. Asymmetric, and not relying on the "
+      "linearization; costs ~10-25 refits per parameter");
+  profile_option->type_name("NAMES|all");
   cmd->add_option("--initial-state", a->initial_state,
                   "auto: per log, rest unless its first 5 ms show motion, then free; rest: at rest with the "
                   "valve settled (y0, p0 fitted); free: in motion (y0, v0, p0 fitted, friction sliding)")
@@ -279,7 +292,10 @@ void AddFitCommand(CLI::App& app) {
   cmd->add_flag("--numeric-diff", a->numeric_diff,
                 "Central numeric differences instead of Jets (slow; for comparison)");
   cmd->add_flag("--quiet", a->quiet, "No progress on stderr (the results are still printed)");
-  cmd->callback([a] { RunFit(*a); });
+  cmd->callback([a, profile_option] {
+    a->profile_given = profile_option->count() > 0;
+    RunFit(*a);
+  });
 }
 
 }  // namespace pneutune::app

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "pneutune/identify/fit.h"
+#include "pneutune/identify/profile_likelihood.h"
 #include "pneutune/io/fit_uncertainty.h"
 #include "pneutune/io/json_fields.h"
 
@@ -83,6 +84,35 @@ nlohmann::json LogJson(const LogFitStats& l) {
   return j;
 }
 
+const ParameterProfile* ProfileOf(const FitResult& r, const std::string& key) {
+  for (const auto& p : r.profile.parameters) {
+    if (p.key == key) return &p;
+  }
+  return nullptr;
+}
+
+std::string ProfileEndText(const ProfileEnd& e) {
+  if (e.status == ProfileEndStatus::kFound) return Num(e.value, 5);
+  if (e.status == ProfileEndStatus::kOpenAtBound) return "open at " + Num(e.value, 5);
+  return ProfileEndStatusName(e.status);
+}
+
+nlohmann::json ProfileJson(const ParameterProfile& p) {
+  auto end = [](const ProfileEnd& e) {
+    // A number only where the profile reached Δ; an open side carries its bound separately.
+    nlohmann::json j = {
+        {"value", e.status == ProfileEndStatus::kFound ? JsonNum(e.value) : nlohmann::json(nullptr)},
+        {"status", ProfileEndStatusName(e.status)},
+        {"rise_over_s2", JsonNum(e.rise)},
+        {"last_tried", JsonNum(e.last_tried)},
+        {"refits", e.refits}};
+    if (e.status == ProfileEndStatus::kOpenAtBound) j["bound"] = JsonNum(e.value);
+    if (!e.note.empty()) j["note"] = e.note;
+    return j;
+  };
+  return {{"lower", end(p.lower)}, {"upper", end(p.upper)}, {"seconds", p.seconds}};
+}
+
 }  // namespace
 
 std::string FormatFitReport(const FitResult& r) {
@@ -110,8 +140,9 @@ std::string FormatFitReport(const FitResult& r) {
      << Num(r.iterations > 0 ? r.seconds / r.iterations : 0.0, 3) << " s/iteration)\n";
   os << "  termination: " << r.termination << "\n";
   if (!r.estimates.empty()) {
+    const bool profiled = r.profile.ran;
     os << "\n  " << Pad("parameter", 11) << Pad("initial", 14) << Pad("estimate", 14) << Pad("std. error", 12)
-       << Pad("95 % interval", 30) << "note\n";
+       << Pad("95 % interval", 30) << (profiled ? Pad("95 % profile interval", 38) : "") << "note\n";
     for (const auto& e : r.estimates) {
       std::string note;
       if (!e.at_bound.empty()) {
@@ -124,10 +155,31 @@ std::string FormatFitReport(const FitResult& r) {
         ci = "[";
         ci.append(Num(e.ci_lower, 5)).append(", ").append(Num(e.ci_upper, 5)).append("]");
       }
+      std::string pci;
+      if (profiled) {
+        const ParameterProfile* p = ProfileOf(r, e.key);
+        pci = p == nullptr ? "-" : "[" + ProfileEndText(p->lower) + ", " + ProfileEndText(p->upper) + "]";
+      }
       os << "  " << Pad(KeyLabel(e.key), 11) << Pad(Num(e.initial, 7), 14) << Pad(Num(e.value, 7), 14)
-         << Pad(Num(e.std_error, 3), 12) << Pad(ci, 30) << note << "\n";
+         << Pad(Num(e.std_error, 3), 12) << Pad(ci, 30) << (profiled ? Pad(pci, 38) : "") << note << "\n";
     }
     os << "  covariance: " << r.covariance_note << "\n";
+    if (profiled) {
+      os << "  profile likelihood: each end where the cost, re-minimized over the other free parameters and "
+            "the start states, has risen by "
+         << Num(r.profile.delta, 5) << " s^2 (s = residual sigma; the Jacobian interval is where the "
+         << "linearized cost does); " << r.profile.refits << " refits (at most "
+         << r.profile.max_refit_iterations << " iterations each), " << Num(r.profile.seconds, 3) << " s\n";
+      for (const auto& p : r.profile.parameters) {
+        for (const ProfileEnd* e : {&p.lower, &p.upper}) {
+          if (e->status != ProfileEndStatus::kFound) {
+            os << "    " << KeyLabel(p.key) << (e == &p.lower ? " lower" : " upper") << ": "
+               << ProfileEndStatusName(e->status) << ": " << e->note << "\n";
+          }
+        }
+      }
+    }
+    for (const auto& n : r.profile.notes) os << "  profile: " << n << "\n";
     for (const auto& c : r.interval_caveats) os << "  CAVEAT (intervals): " << c << "\n";
   }
   if (!r.undetermined.empty()) {
@@ -234,6 +286,7 @@ nlohmann::json FitSectionJson(const FitResult& r, const std::string& tool) {
     p["at_bound"] = e.at_bound.empty() ? nlohmann::json(nullptr) : nlohmann::json(e.at_bound);
     p["determined"] = e.determined;
     if (!e.note.empty()) p["note"] = e.note;
+    if (const ParameterProfile* pp = ProfileOf(r, e.key)) p["profile_ci95"] = ProfileJson(*pp);
     params[e.key] = p;
   }
   j["estimates"] = est;
@@ -241,6 +294,16 @@ nlohmann::json FitSectionJson(const FitResult& r, const std::string& tool) {
   uncertainty.correlation = r.correlation;
   WriteFitUncertainty(uncertainty, j);  // "standard_errors", "correlation": what tune reads back
   j["parameters"] = params;
+  if (r.profile.ran || !r.profile.notes.empty()) {
+    j["profile_likelihood"] = {{"computed", r.profile.ran},
+                               {"delta_over_s2", r.profile.delta},
+                               {"optimum_cost", JsonNum(r.profile.optimum_cost)},
+                               {"s2", JsonNum(r.profile.s2)},
+                               {"refits", r.profile.refits},
+                               {"max_refit_iterations", r.profile.max_refit_iterations},
+                               {"seconds", r.profile.seconds},
+                               {"notes", r.profile.notes}};
+  }
   j["undetermined"] = r.undetermined;
   j["covariance"] = r.covariance_note;
   j["cost"] = JsonNum(r.cost);

@@ -113,6 +113,13 @@ void JudgeFit(FitResult& r) {
       }
     }
   }
+  // The profile does not linearize at the estimate, so it still answers where a bound lies
+  // inside the interval or a correlated pair's valley bends; it cannot undo model error.
+  if (!r.interval_caveats.empty() && !r.profile.ran) {
+    r.advice.push_back(
+        "--profile NAMES|all offers profile-likelihood intervals, which do not rely on the linearization "
+        "at the estimate (one refit of the other parameters per trial value: slower)");
+  }
 }
 
 }  // namespace pneutune

@@ -64,6 +64,14 @@ run_case(free-unknown 2 "'bogus'" --plant "${plant}" --log "${good}" --free sigm
 run_case(free-hardware 2 "u_max" --plant "${plant}" --log "${good}" --free sigma2,u_max --out "${WORK}/free-hardware-out.json")
 run_case(tighten-below-one 2 "--tighten" --plant "${plant}" --log "${good}" --tighten 0.5 --out "${WORK}/tighten-below-one-out.json")
 run_case(tighten-nan 2 "--tighten" --plant "${plant}" --log "${good}" --tighten nan --out "${WORK}/tighten-nan-out.json")
+run_case(profile-unknown 2 "--profile: unknown parameter 'bogus'" --plant "${plant}" --log "${good}" --profile sigma2,bogus
+         --out "${WORK}/profile-unknown-out.json")
+run_case(profile-not-free 2 "--profile m: not a free parameter of this fit" --plant "${plant}" --log "${good}"
+         --free sigma2,Fc --profile m --out "${WORK}/profile-not-free-out.json")
+run_case(profile-twice 2 "--profile: parameter 'Fs' given twice" --plant "${plant}" --log "${good}" --profile dF,Fs
+         --out "${WORK}/profile-twice-out.json")
+run_case(profile-empty-name 2 "--profile 'sigma2,': empty name" --plant "${plant}" --log "${good}" --profile sigma2,
+         --out "${WORK}/profile-empty-name-out.json")
 run_case(bound-inverted 2 "lower < upper" --plant "${plant}" --log "${good}" --bound sigma2=300:100
          --out "${WORK}/bound-inverted-out.json")
 run_case(bound-not-free 2 "not in the free set" --plant "${plant}" --log "${good}" --free sigma2 --bound Fc=0.1:1

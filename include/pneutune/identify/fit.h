@@ -23,6 +23,7 @@
 //   the parameters that these logs cannot determine.
 
 #include <iosfwd>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -103,6 +104,48 @@ struct ParameterEstimate {
   std::string at_bound;                   ///< "", "lower" or "upper"
   bool determined = true;
   std::string note;  ///< why not determined
+};
+
+/// How one end of a profile-likelihood interval came out (profile_likelihood.h).
+enum class ProfileEndStatus {
+  kNotComputed,   ///< not asked for, or the fit failed
+  kFound,         ///< the profile cost rises by Δ·s² at `value`
+  kOpenAtBound,   ///< the parameter's bound is reached with the rise still below Δ·s²: no end
+  kNotConverged,  ///< a refit on this side stopped at its iteration budget or failed: no end
+  kNotReached,    ///< the refit budget of this side ran out before the end was pinned: no end
+};
+
+/// One end of a profile-likelihood interval.
+struct ProfileEnd {
+  ProfileEndStatus status = ProfileEndStatus::kNotComputed;
+  double value =
+      std::numeric_limits<double>::quiet_NaN();  ///< [SI]: the end (kFound) or the bound (kOpenAtBound)
+  /// (profile cost − optimum cost)/s² at the last point tried on this side (Δ = 1.9207 at an end).
+  double rise = std::numeric_limits<double>::quiet_NaN();
+  double last_tried = std::numeric_limits<double>::quiet_NaN();  ///< [SI] that point
+  int refits = 0;
+  std::string note;  ///< why there is no end (status other than kFound)
+};
+
+/// The profile-likelihood interval of one free parameter: the other free parameters and the
+/// start states re-optimized at every trial value.
+struct ParameterProfile {
+  std::string key;  ///< canonical
+  ProfileEnd lower, upper;
+  double seconds = 0.0;
+};
+
+/// `fit --profile`: which parameters were profiled, at what cost.
+struct ProfileSummary {
+  bool ran = false;
+  double delta = 1.9207;      ///< ½·χ²₁(0.95): the cost rise at an end, in units of s²
+  double optimum_cost = 0.0;  ///< the cost the rises are measured from (½Σr², residual units²)
+  double s2 = 0.0;            ///< the residual variance of the standard errors [residual units²]
+  int refits = 0;
+  int max_refit_iterations = 0;
+  double seconds = 0.0;
+  std::vector<ParameterProfile> parameters;
+  std::vector<std::string> notes;
 };
 
 /// The tool's verdict on a fit that ran. kOk only if every stage converged, every log is
@@ -189,6 +232,7 @@ struct FitResult {
   std::vector<std::string> warnings;                  ///< warnings only
   std::vector<std::string> notes;                     ///< other remarks (files written, ...)
   std::vector<InverseModelLogSummary> inverse_model;  ///< --method idim: one per log
+  ProfileSummary profile;                             ///< --profile (profile_likelihood.h)
   FitOptions options;
 };
 
