@@ -265,9 +265,9 @@ void AddFitCommand(CLI::App& app) {
   auto* profile_option = cmd->add_option(
       "--profile", a->profile,
       "After the fit, profile-likelihood 95 % intervals for these free parameters (comma-separated, or "
-      "all): each parameter held at trial values on either side, the others and the start states "
-      "refitted, until the cost has risen by 1.9207 residual variances. Asymmetric, and not relying on the "
-      "linearization; costs ~10-25 refits per parameter");
+      "all): each parameter held at trial values on either side, the others and the start states refitted, "
+      "until the cost has risen by 1.9207 residual variances. Asymmetric where the cost is, open at a bound "
+      "that comes first, and not relying on the linearization; 2-7 refits per parameter on the shipped logs");
   profile_option->type_name("NAMES|all");
   cmd->add_option("--initial-state", a->initial_state,
                   "auto: per log, rest unless its first 5 ms show motion, then free; rest: at rest with the "

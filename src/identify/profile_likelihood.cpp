@@ -94,7 +94,8 @@ struct Profiler {
       end.note = why;
       return end;
     };
-    if (std::isfinite(tb) && std::abs(tb) <= 1e-9 * std::max(1.0, std::abs(tb)))
+    // The fit's own test of "at a bound" (parameter_uncertainty.cpp), so that the two agree.
+    if (std::isfinite(tb) && std::abs(tb) < 1e-6 * std::max(1.0, std::abs(tb)))
       return open_at_bound("the estimate is at its " + std::string(name) + " bound " + FormatDouble(bound));
     model.RestoreStarts(optimum_starts);
     PlantParams<double> from = optimum;
@@ -104,26 +105,27 @@ struct Profiler {
       const double value = f.Value(t);
       const Refit rf = Run(f, value, from);
       end.last_tried = value;
+      end.rise = std::isfinite(rf.cost) ? (rf.cost - cost0) / s2 : rf.cost;
+      if (opt.progress != nullptr) {
+        *opt.progress << "profile: [" << tag << "] " << name << ": " << Label(f.key) << " = " << Num(value, 7)
+                      << (rf.converged
+                              ? ", cost rise " + Num(end.rise, 4) + " s^2 (target " + Num(delta, 5) + ")"
+                              : ", refit did not converge")
+                      << "; " << refits << " of at most " << max_refits << " refits done\n"
+                      << std::flush;
+      }
       if (!rf.converged) {
         end.status = ProfileEndStatus::kNotConverged;
-        end.rise = std::isfinite(rf.cost) ? (rf.cost - cost0) / s2 : rf.cost;
         end.note = "the refit at " + Label(f.key) + " = " + FormatDouble(value) +
                    " did not converge within " + std::to_string(refit_options.max_iterations) +
                    " iterations (" + rf.termination + ")";
         return false;
       }
       from = rf.params;
-      end.rise = (rf.cost - cost0) / s2;
       g = end.rise - delta;
       if (end.rise < lowest_rise) {
         lowest_rise = end.rise;
         lowest_at = Label(f.key) + " = " + FormatDouble(value);
-      }
-      if (opt.progress != nullptr) {
-        *opt.progress << "profile: [" << tag << "] " << name << ": " << Label(f.key) << " = " << Num(value, 7)
-                      << ", cost rise " << Num(end.rise, 4) << " s^2 (target " << Num(delta, 5) << "; "
-                      << refits << " of at most " << max_refits << " refits done)\n"
-                      << std::flush;
       }
       return true;
     };
@@ -166,13 +168,20 @@ struct Profiler {
       t *= factor;
       if (std::isfinite(tb) && side * t >= side * tb) t = tb;
     }
-    // Illinois regula falsi on [t_in (g < 0), t_out (g > 0)]: secant steps that halve the
-    // retained end's g when the same end is kept twice, so that a curved profile does not stall
-    // the search on one side of the root.
-    double t_out = t, g_out = g;
+    // Root search on [t_in (g < 0), t_out (g > 0)]. First choice: where the quadratic through the
+    // estimate and the last point reaches Δ (exact for a quadratic profile, and the error shrinks
+    // by ~|cubic/quadratic term|·t per step near one: 1 refit more where a secant from the
+    // estimate, which undershoots a convex rise, needed 2). Where it falls outside the bracket,
+    // Illinois regula falsi: secant steps that halve the retained end's g when the same end is
+    // kept twice, so that a curved profile does not stall the search on one side of the root.
+    double t_out = t, g_out = g, t_last = t;
     int last = 0;
     while (end.refits < opt.max_refits_per_side) {
-      const double tn = t_in - g_in * (t_out - t_in) / (g_out - g_in);
+      const double rise = g + delta;
+      const double tq = rise > 0.0 ? t_last * std::sqrt(delta / rise) : t_in;
+      const bool inside = (tq - t_in) * (tq - t_out) < 0.0;
+      const double tn = inside ? tq : t_in - g_in * (t_out - t_in) / (g_out - g_in);
+      t_last = tn;
       if (!eval(tn, g)) return end;
       if (std::abs(g) <= kProfileRiseTolerance) return found(tn);
       if (g < 0.0) {

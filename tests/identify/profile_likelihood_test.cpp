@@ -123,14 +123,15 @@ TEST_F(ProfileLikelihoodTest, WellDeterminedFitGivesTheJacobianInterval) {
                 key.c_str(), h_jac, h_lo, h_hi, 100 * (h_lo / h_jac - 1), 100 * (h_hi / h_jac - 1),
                 p.lower.refits, p.upper.refits);
     // u_bias is the exception: it shifts the command at which the probing pulses break the stage
-    // away, and the cost is not smooth at that level (measured: the lower half-width 1.9 % wider,
-    // the upper 0.004 %). Held to 3 %: the profile there says what the linearization cannot.
+    // away, and the cost is not smooth at that level (measured: the lower half-width 1.9-2.1 %
+    // wider, depending on the search's path; the upper 0.004 %). Held to 3 %: the profile there
+    // says what the linearization cannot.
     const double tol = key == "u_bias" ? 0.03 : 0.01;
     EXPECT_LT(h_jac, 3e-3) << key;
     EXPECT_NEAR(h_lo / h_jac, 1.0, tol) << key;
     EXPECT_NEAR(h_hi / h_jac, 1.0, tol) << key;
     // Each side: the trial at the Jacobian end lands within the tolerance, or a bracketing step
-    // and a secant step pin it (measured: 1 refit, 3 for u_bias's lower side).
+    // and a root step pin it (measured: 1 refit, 3 for u_bias's lower side).
     EXPECT_LE(p.lower.refits, 3) << key;
     EXPECT_LE(p.upper.refits, 3) << key;
   }

@@ -14,9 +14,10 @@
 //
 // Each refit starts from the last converged point on the same side (a continuation from the
 // optimum), with a bounded iteration budget; an end is found by bracketing (the first trial at
-// the Jacobian end, then steps sized by the quadratic extrapolation of the rise) and Illinois
-// regula falsi. A side reports no number when its bound comes first, a refit does not converge,
-// or its refit budget runs out.
+// the Jacobian end, then steps sized by the quadratic extrapolation of the rise) and a root
+// search (the quadratic's root while it lies in the bracket, Illinois regula falsi otherwise).
+// A side reports no number when its bound comes first, a refit does not converge, or its refit
+// budget runs out.
 
 #include <iosfwd>
 #include <string>
