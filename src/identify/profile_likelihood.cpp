@@ -98,7 +98,9 @@ struct Profiler {
     if (std::isfinite(tb) && std::abs(tb) < 1e-6 * std::max(1.0, std::abs(tb)))
       return open_at_bound("the estimate is at its " + std::string(name) + " bound " + FormatDouble(bound));
     model.RestoreStarts(optimum_starts);
-    PlantParams<double> from = optimum;
+    PlantParams<double> from = optimum;  // the last converged point on this side, at θ_i = t_from
+    std::vector<double> from_starts = optimum_starts;
+    double t_from = 0.0;
     // g(t) = rise/s² − Δ at θ_i = t; false when the refit did not converge (end says so).
     auto eval = [&](double t, double& g) {
       ++end.refits;
@@ -115,6 +117,7 @@ struct Profiler {
                       << std::flush;
       }
       if (!rf.converged) {
+        model.RestoreStarts(from_starts);  // the next refit starts from a converged point again
         end.status = ProfileEndStatus::kNotConverged;
         end.note = "the refit at " + Label(f.key) + " = " + FormatDouble(value) +
                    " did not converge within " + std::to_string(refit_options.max_iterations) +
@@ -122,6 +125,8 @@ struct Profiler {
         return false;
       }
       from = rf.params;
+      from_starts = model.SavedStarts();
+      t_from = t;
       g = end.rise - delta;
       if (end.rise < lowest_rise) {
         lowest_rise = end.rise;
@@ -149,12 +154,22 @@ struct Profiler {
     double t = side * h;
     if (std::isfinite(tb) && side * t >= side * tb) t = tb;
     double g = 0.0;
+    constexpr int kMaxHalvings = 2;
+    int halvings = 0;
     for (;;) {
       if (end.refits >= opt.max_refits_per_side) {
         return out_of_budget("the cost rose by at most " + Num(end.rise, 4) + " s^2 up to " + Label(f.key) +
                              " = " + FormatDouble(end.last_tried));
       }
-      if (!eval(t, g)) return end;
+      if (!eval(t, g)) {
+        // A step too long for the refit's budget (the other parameters have far to go, or one of
+        // them meets its bound on the way): half the step from the last converged point, twice
+        // at most, before the side is reported as not converged.
+        if (halvings == kMaxHalvings) return end;
+        ++halvings;
+        t = t_from + 0.5 * (t - t_from);
+        continue;
+      }
       if (std::abs(g) <= kProfileRiseTolerance) return found(t);
       if (g > 0.0) break;
       t_in = t;

@@ -213,7 +213,7 @@ TEST_F(ProfileLikelihoodTest, RefitThatDoesNotConvergeIsReportedNotANumber) {
   for (const ProfileEnd* end : {&p.lower, &p.upper}) {
     EXPECT_EQ(end->status, ProfileEndStatus::kNotConverged);
     EXPECT_TRUE(std::isnan(end->value));
-    EXPECT_EQ(end->refits, 1);
+    EXPECT_EQ(end->refits, 3);  // the trial, then twice half the step from the optimum
     EXPECT_NE(end->note.find("did not converge"), std::string::npos) << end->note;
   }
   EXPECT_NE(FormatFitReport(r).find("[not converged, not converged]"), std::string::npos);
