@@ -16,8 +16,9 @@
 // optimum), with a bounded iteration budget; an end is found by bracketing (the first trial at
 // the Jacobian end, then steps sized by the quadratic extrapolation of the rise) and a root
 // search (the quadratic's root while it lies in the bracket, Illinois regula falsi otherwise).
-// A side reports no number when its bound comes first, a refit does not converge, or its refit
-// budget runs out.
+// A refit that does not converge has its step halved from the last converged point (twice at
+// most). A side reports no number when its bound comes first, a refit still does not converge,
+// or its refit budget runs out.
 
 #include <iosfwd>
 #include <string>
