@@ -15,8 +15,8 @@
 //   either basin. After stage 1 the mirrored point (T_air ↔ (m+T)/σ2, forces scaled to keep the
 //   velocity per volt) is fitted too and the lower cost continues; a mirror run that is still
 //   > 1.5× the other's cost after 10 iterations, or whose T_air returns to the other's, is
-//   stopped (SwapWatch). Unless that early contest was decided by a converged run, it is
-//   repeated on the full free set at the end, where a near tie is reported as ambiguous.
+//   stopped (SwapWatch). The contest is repeated on the full free set at the end, where a near
+//   tie is reported as ambiguous.
 // Both cost little next to the fit itself: early stages run on short Jets.
 
 #include "pneutune/identify/fit_solve.h"
@@ -72,7 +72,11 @@ class ProgressCallback : public ceres::IterationCallback {
 ceres::Solver::Options SolverOptions(const FitOptions& opt) {
   ceres::Solver::Options so;
   so.minimizer_type = ceres::TRUST_REGION;
-  so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+  // Dogleg rather than Levenberg–Marquardt: on the output-error problems LM's first stage crawled
+  // along the σ2–T_air–K_air valley and stopped on the function tolerance far above the valley
+  // floor (README fit: 59 iterations to a cost of 1.53e6, dogleg 22 to 2.30e5), and the whole
+  // README fit took 129 iterations against dogleg's 70.
+  so.trust_region_strategy_type = ceres::DOGLEG;
   so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
 #if !defined(CERES_NO_SUITESPARSE)
   so.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
@@ -251,7 +255,7 @@ StagedEstimate FitStages(ResidualModel& model, const std::vector<FreeParameter>&
   if (model.ScreensDesignStarts() && options.design_starts > 0) {
     design_best = ScreenDesignStarts(model, cur, full, options.design_starts, result.start_screen);
   }
-  bool swap_decided = false, early_swap_done = false;
+  bool early_swap_done = false;
   for (std::size_t i = 0; i < plan.size(); ++i) {
     const std::vector<FreeParameter> set = Select(full, plan[i].keys);
     if (i > 0) model.RefreshStarts(cur);
@@ -293,17 +297,14 @@ StagedEstimate FitStages(ResidualModel& model, const std::vector<FreeParameter>&
       return {false, cur, other, swap_on_full};
     }
     // The swap is tried early, in the first stage that frees both poles, while the Jets are
-    // short; it is repeated after the last stage only when the early costs were close (the
-    // friction still at its starting values can tilt an early comparison).
+    // short, and again after the last stage: an early contest decided clearly can still be one
+    // between two wrong basins (generalization plant t1-14 with the dogleg step: 136,835 against
+    // 87,842 after stage 1, the truth's basin at 45,413 reached only from the final mirror), and
+    // the friction still at its starting values can tilt an early comparison.
     const bool last = i + 1 == plan.size();
-    if (!options.pole_swap_restart || swap_decided) continue;
+    if (!options.pole_swap_restart) continue;
     if (!early_swap_done && try_swap(set, st.final_cost, "pole swap after " + plan[i].name)) {
       early_swap_done = true;
-      const double lo = std::min(result.primary_cost, result.pole_swap_cost);
-      const double hi = std::max(result.primary_cost, result.pole_swap_cost);
-      // Decided only by a mirror run that converged (not one stopped early by SwapWatch).
-      const bool converged = result.stages.back().termination.rfind("CONVERGENCE", 0) == 0;
-      swap_decided = last || (converged && std::isfinite(hi) && hi > 1.5 * lo);
       continue;
     }
     if (last && early_swap_done) try_swap(set, st.final_cost, "pole swap (final)");

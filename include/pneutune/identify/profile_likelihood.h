@@ -31,7 +31,7 @@ namespace pneutune {
 
 struct ProfileOptions {
   std::vector<std::string> keys;  ///< canonical keys, each free in the fit (ParseProfileKeys)
-  /// Levenberg-Marquardt iterations per refit: from a neighbouring converged point a refit takes
+  /// Solver iterations per refit: from a neighbouring converged point a refit takes
   /// 2-10 (measured on the tests' logs); one that needs more is not near a profile point.
   int max_refit_iterations = 50;
   /// Refits per side: up to ~6 to bracket the end, ~4 to pin it to kRiseTolerance.
