@@ -32,14 +32,6 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 double Seconds(Clock::time_point a) { return std::chrono::duration<double>(Clock::now() - a).count(); }
 
-std::unique_ptr<ResidualModel> MakeResidualModel(const std::vector<const LogData*>& logs,
-                                                 const PlantParams<double>& init, const FitOptions& options,
-                                                 const std::vector<std::size_t>& index) {
-  if (options.method == FitMethod::kInverseModel)
-    return std::make_unique<InverseModel>(logs, init, options, index);
-  return std::make_unique<OutputErrorModel>(logs, init, options, index);
-}
-
 }  // namespace
 
 void FitOptions::Validate() const {

@@ -12,12 +12,12 @@
 // and between them they take up part of the information on the parameters: on three 3 s
 // closed-loop logs the estimates spread 2.4× (σ2) to 5× (ΔF) wider than a single-shooting
 // fit's, and the standard errors say so. A stiffer weight from the start (10, 30) recovers that
-// but makes Levenberg-Marquardt crawl (100+ iterations on closed-loop logs with stick-slip
-// hunting; 75 against 21 from +30 %); from the converged fit it takes ~10
-// (continuity_tightening.h, `--tighten`). A very weak weight (1e-3) decouples the segments: an L-step-ahead
-// prediction-error fit, the right choice for long real logs whose model error would otherwise
-// show as drift (EMPS). Segments also parallelise (FitOptions::num_threads) and keep each Jet
-// sweep short.
+// but makes the solver crawl (Levenberg–Marquardt: 100+ iterations on closed-loop logs with
+// stick-slip hunting, 75 against 21 from +30 %; dogleg 41 against 17); from the converged fit it
+// takes 2–3 (continuity_tightening.h, `--tighten`). A very weak weight (1e-3) decouples the
+// segments: an L-step-ahead prediction-error fit, the right choice for long real logs whose
+// model error would otherwise show as drift (EMPS). Segments also parallelise
+// (FitOptions::num_threads) and keep each Jet sweep short.
 
 #include "pneutune/identify/output_error_model.h"
 

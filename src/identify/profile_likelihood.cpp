@@ -15,8 +15,6 @@
 #include "pneutune/identify/fit_logs.h"
 #include "pneutune/identify/fit_solve.h"
 #include "pneutune/identify/free_parameters.h"
-#include "pneutune/identify/inverse_model.h"
-#include "pneutune/identify/output_error_model.h"
 #include "pneutune/identify/residual_model.h"
 #include "pneutune/io/error.h"
 #include "pneutune/io/json_fields.h"
@@ -217,14 +215,6 @@ struct Profiler {
   }
 };
 
-std::unique_ptr<ResidualModel> MakeModel(const std::vector<const LogData*>& logs,
-                                         const PlantParams<double>& p, const FitOptions& options,
-                                         const std::vector<std::size_t>& index) {
-  if (options.method == FitMethod::kInverseModel)
-    return std::make_unique<InverseModel>(logs, p, options, index);
-  return std::make_unique<OutputErrorModel>(logs, p, options, index);
-}
-
 }  // namespace
 
 const char* ProfileEndStatusName(ProfileEndStatus s) {
@@ -292,7 +282,7 @@ Prepared Prepare(const std::vector<LogData>& logs, const FitResult& r, int max_i
   const std::vector<std::size_t> order = CanonicalOrder(logs);
   std::vector<const LogData*> ptrs;
   for (std::size_t i : order) ptrs.push_back(&logs[i]);
-  pp.model = MakeModel(ptrs, r.initial, pp.options, order);
+  pp.model = MakeResidualModel(ptrs, r.initial, pp.options, order);
   // The bounds are those of the fit: set at the user's start (MakeFreeSet), then recentred.
   pp.full = Recenter(MakeFreeSet(r.free, r.initial, pp.options.bounds), r.params);
   // Re-converged from the estimate with fresh start states, so that every rise is measured

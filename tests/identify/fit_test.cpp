@@ -17,6 +17,7 @@ namespace {
 
 using testing::GoldenTruth;
 using testing::OpenLoopLog;
+using testing::ShortProbingLog;
 using testing::StepPulses;
 
 template <typename F>
@@ -27,18 +28,6 @@ std::string ErrorOf(F&& f) {
     return e.what();
   }
   return "(no error)";
-}
-
-// One 1.5 s, 10 kHz open-loop log: a +0.5 V drive pulse of 50 ms at t = 0.3 s, then probing pulses.
-LogData ShortLog(const PlantParams<double>& truth, unsigned seed, double amp = 0.5) {
-  auto profile = [amp](double t) {
-    if (t >= 0.3 && t < 0.35) return amp;
-    if (t >= 0.35 && t < 0.37) return -0.5 * amp;
-    if (t >= 0.8 && t < 0.9) return -0.1 * amp;
-    if (t >= 1.1 && t < 1.2) return 0.12 * amp;
-    return 0.0;
-  };
-  return OpenLoopLog(truth, profile, 1.5, 1e-4, 1e-6, seed, "short-" + std::to_string(seed));
 }
 
 // The starting plant: the truth with the free parameters reset to Table 2, so each test measures
@@ -83,14 +72,14 @@ TEST(FitOptions, ValidateNamesTheOption) {
 TEST(FitBadLogs, ClearMessagesNoCrash) {
   const PlantParams<double> init;
   const FitOptions o = Quick({"sigma2", "K_air"});
-  LogData flat = ShortLog(GoldenTruth(), 1);
+  LogData flat = ShortProbingLog(GoldenTruth(), 1);
   std::fill(flat.u.begin(), flat.u.end(), 0.2);
   flat.path = "flat.csv";
   const std::string e1 = ErrorOf([&] { Fit({flat}, init, o); });
   EXPECT_NE(e1.find("flat.csv"), std::string::npos) << e1;
   EXPECT_NE(e1.find("no excitation"), std::string::npos) << e1;
 
-  LogData shorty = ShortLog(GoldenTruth(), 1);
+  LogData shorty = ShortProbingLog(GoldenTruth(), 1);
   shorty.t.resize(40);
   shorty.u.resize(40);
   shorty.y.resize(40);
@@ -101,7 +90,7 @@ TEST(FitBadLogs, ClearMessagesNoCrash) {
       GoldenTruth(), [](double t) { return t > 0.5 ? 1e-3 : 0.0; }, 1.0, 1e-4, 0.0, 1);
   EXPECT_NE(ErrorOf([&] { Fit({stuck}, init, o); }).find("does not move"), std::string::npos);
 
-  LogData nan = ShortLog(GoldenTruth(), 1);
+  LogData nan = ShortProbingLog(GoldenTruth(), 1);
   nan.y[500] = std::nan("");
   EXPECT_NE(ErrorOf([&] { Fit({nan}, init, o); }).find("not finite"), std::string::npos);
   EXPECT_NE(ErrorOf([&] { Fit({}, init, o); }).find("no logs"), std::string::npos);
@@ -110,7 +99,7 @@ TEST(FitBadLogs, ClearMessagesNoCrash) {
 TEST(FitBadLogs, ModelThatCannotFollowFailsWithAMessage) {
   // y is a 3 Hz sine unrelated to u (whose pulses would move the stage by millimetres): no
   // parameter set explains it, so the free-run fit stays far below 50 % and the fit fails.
-  LogData log = ShortLog(GoldenTruth(), 2);
+  LogData log = ShortProbingLog(GoldenTruth(), 2);
   for (std::size_t k = 0; k < log.size(); ++k) log.y[k] = 2e-3 * std::sin(2 * M_PI * 3.0 * log.t[k]);
   log.path = "unrelated.csv";
   FitOptions o = Quick({"sigma2", "K_air", "u_bias"});
@@ -127,7 +116,7 @@ TEST(FitBadLogs, DivergingStartIsReportedNotThrown) {
   // K_air 1e4 times too large: 0.5 V drives the stage past the simulator's 100 m/s limit.
   PlantParams<double> init;
   init.valve.K_air = 4.2e8;
-  const FitResult r = Fit({ShortLog(GoldenTruth(), 3)}, init, Quick({"K_air"}));
+  const FitResult r = Fit({ShortProbingLog(GoldenTruth(), 3)}, init, Quick({"K_air"}));
   EXPECT_FALSE(r.ok);
   EXPECT_NE(r.message.find("cannot be simulated"), std::string::npos) << r.message;
 }
@@ -138,7 +127,7 @@ TEST(FitIdentifiability, ForceScaleAmbiguityIsNamed) {
   const std::vector<std::string> free = {"sigma2", "S_d", "K_air"};
   PlantParams<double> init = InitFrom(GoldenTruth(), free);
   init.stage.S_d *= 1.2;  // start the product 4·S_d·K_air away from the truth too
-  const FitResult r = Fit({ShortLog(GoldenTruth(), 4)}, init, Quick(free));
+  const FitResult r = Fit({ShortProbingLog(GoldenTruth(), 4)}, init, Quick(free));
   ASSERT_TRUE(r.ok) << r.message;
   auto find = [&](const std::string& k) {
     for (const auto& e : r.estimates) {
@@ -165,7 +154,7 @@ TEST(FitIdentifiability, StribeckVelocityWithoutStribeckDropIsNamed) {
   truth.friction.Fs = truth.friction.Fc;
   const std::vector<std::string> free = {"sigma2", "K_air", "vs"};
   PlantParams<double> init = InitFrom(truth, free);
-  const FitResult r = Fit({ShortLog(truth, 5)}, init, Quick(free));
+  const FitResult r = Fit({ShortProbingLog(truth, 5)}, init, Quick(free));
   ASSERT_TRUE(r.ok) << r.message;
   ASSERT_EQ(r.undetermined, (std::vector<std::string>{"vs"}));
   EXPECT_FALSE(r.estimates[2].note.empty());
@@ -179,7 +168,7 @@ TEST(FitRobustLoss, HuberResistsLvdtSpikes) {
   // 30 spikes of +0.3 mm (LVDT glitches) on a log with 1 µm noise. The plain least-squares fit is
   // pulled by them; the Huber fit (threshold 5 µm = 5 σ of the noise) is not.
   const PlantParams<double> truth = GoldenTruth();
-  LogData log = ShortLog(truth, 6);
+  LogData log = ShortProbingLog(truth, 6);
   std::mt19937_64 rng(42);
   std::uniform_int_distribution<std::size_t> pick(0, log.size() - 1);
   for (int i = 0; i < 30; ++i) log.y[pick(rng)] += 3e-4;
@@ -202,7 +191,7 @@ TEST(FitRobustLoss, HuberResistsLvdtSpikes) {
 
 TEST(FitDecimation, EveryTenthSampleGivesTheSameEstimate) {
   const PlantParams<double> truth = GoldenTruth();
-  const LogData log = ShortLog(truth, 7);
+  const LogData log = ShortProbingLog(truth, 7);
   const std::vector<std::string> free = {"sigma2", "K_air", "T_air", "u_bias"};
   FitOptions full = Quick(free);
   FitOptions dec = full;
@@ -222,14 +211,15 @@ TEST(FitDecimation, EveryTenthSampleGivesTheSameEstimate) {
 TEST(FitValidation, HeldOutLogAndOutputSection) {
   const PlantParams<double> truth = GoldenTruth();
   const std::vector<std::string> free = {"sigma2", "K_air", "T_air", "Fc", "u_bias"};
-  const FitResult r = Fit({ShortLog(truth, 8), ShortLog(truth, 9, -0.4)}, InitFrom(truth, free), Quick(free));
+  const FitResult r =
+      Fit({ShortProbingLog(truth, 8), ShortProbingLog(truth, 9, -0.4)}, InitFrom(truth, free), Quick(free));
   ASSERT_TRUE(r.ok) << r.message;
   for (const auto& l : r.logs) {
     EXPECT_GT(l.fit_percent, 99.5);
     EXPECT_LT(l.rms, 1.1e-6);  // the noise is 1 µm RMS; fitting 5 parameters barely lowers it
   }
   // A held-out log with a different drive: the fitted model explains it to the noise level.
-  const LogFitStats v = ScoreLog(ShortLog(truth, 10, 0.7), r.params, Quick({"sigma2"}));
+  const LogFitStats v = ScoreLog(ShortProbingLog(truth, 10, 0.7), r.params, Quick({"sigma2"}));
   EXPECT_TRUE(v.free_run_ok);
   EXPECT_GT(v.fit_percent, 99.5);
   EXPECT_LT(v.rms, 2e-6);  // 1 µm noise, a fitted model: RMS within 2 × the noise
@@ -248,7 +238,7 @@ TEST(FitValidation, HeldOutLogAndOutputSection) {
 
 TEST(FitStages, FilmParametersGetTheirOwnLastStage) {
   const std::vector<std::string> free = {"sigma2", "K_air", "vb"};
-  const FitResult r = Fit({ShortLog(GoldenTruth(), 11)}, InitFrom(GoldenTruth(), free), Quick(free));
+  const FitResult r = Fit({ShortProbingLog(GoldenTruth(), 11)}, InitFrom(GoldenTruth(), free), Quick(free));
   ASSERT_TRUE(r.ok) << r.message;
   // The plan's stages, without the contests around them (design-start race heats, pole swaps).
   std::vector<std::string> names;

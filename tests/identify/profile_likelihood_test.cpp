@@ -18,25 +18,15 @@ namespace {
 
 using testing::GoldenTruth;
 using testing::OpenLoopLog;
+using testing::ShortProbingLog;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// One 1.5 s, 10 kHz open-loop log (as fit_test.cpp's): a drive pulse at t = 0.3 s, then probing
-// pulses that stick and slip the stage; 1 µm noise.
-LogData ShortLog(const PlantParams<double>& truth, unsigned seed, double amp) {
-  auto profile = [amp](double t) {
-    if (t >= 0.3 && t < 0.35) return amp;
-    if (t >= 0.35 && t < 0.37) return -0.5 * amp;
-    if (t >= 0.8 && t < 0.9) return -0.1 * amp;
-    if (t >= 1.1 && t < 1.2) return 0.12 * amp;
-    return 0.0;
-  };
-  return OpenLoopLog(truth, profile, 1.5, 1e-4, 1e-6, seed, "short-" + std::to_string(seed));
-}
-
 const std::vector<std::string> kFree = {"sigma2", "Fc", "u_bias"};
 
-std::vector<LogData> Logs() { return {ShortLog(GoldenTruth(), 21, 0.5), ShortLog(GoldenTruth(), 22, -0.4)}; }
+std::vector<LogData> Logs() {
+  return {ShortProbingLog(GoldenTruth(), 21, 0.5), ShortProbingLog(GoldenTruth(), 22, -0.4)};
+}
 
 FitOptions Options() {
   FitOptions o;

@@ -59,6 +59,19 @@ inline LogData OpenLoopLog(const PlantParams<double>& truth, const std::function
   return log;
 }
 
+/// One 1.5 s, 10 kHz open-loop log with 1 µm noise: a drive pulse of `amp` volts for 50 ms at
+/// t = 0.3 s, then probing pulses that stick and slip the stage.
+inline LogData ShortProbingLog(const PlantParams<double>& truth, unsigned seed, double amp = 0.5) {
+  auto profile = [amp](double t) {
+    if (t >= 0.3 && t < 0.35) return amp;
+    if (t >= 0.35 && t < 0.37) return -0.5 * amp;
+    if (t >= 0.8 && t < 0.9) return -0.1 * amp;
+    if (t >= 1.1 && t < 1.2) return 0.12 * amp;
+    return 0.0;
+  };
+  return OpenLoopLog(truth, profile, 1.5, 1e-4, 1e-6, seed, "short-" + std::to_string(seed));
+}
+
 /// A step-shaped open-loop command: a drive pulse of `amp` volts for `width` seconds at t = 1 s,
 /// a braking pulse, then small probing pulses that stick and slip the stage at low speed.
 inline std::function<double(double)> StepPulses(double amp, double width) {

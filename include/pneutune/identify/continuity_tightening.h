@@ -8,9 +8,10 @@
 // 2.4× and those of ΔF 5× wider than a single-shooting fit of the same logs, and the standard
 // errors say so. Tied 30× stiffer the segments act as one trajectory and the spread and the
 // standard errors fall to the single-shooting ones (σ2: 2.3e-4 → 9.5e-5 relative). Started that
-// stiff, Levenberg–Marquardt crawls along the near-constraint (75 iterations against 21 from
-// +30 %); started from the converged fit it takes ~10. So the stiff fit is run last, from the
-// first fit's optimum: a continuation in the continuity weight.
+// stiff, the solver works along the near-constraint (41 dogleg iterations against 17 from +30 %;
+// Levenberg–Marquardt crawled, 75 against 21); started from the converged fit it takes 2–3. So
+// the stiff fit is run last, from the first fit's optimum: a continuation in the continuity
+// weight.
 
 #include <vector>
 

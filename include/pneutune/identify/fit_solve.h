@@ -1,5 +1,5 @@
 #pragma once
-// Solving a fit: one Levenberg-Marquardt solve of an IdentificationProblem, the output-error
+// Solving a fit: one trust-region (dogleg) solve of an IdentificationProblem, the output-error
 // stage plan, and the stage loop over a ResidualModel with the design-start race and the
 // pole-swap restart (src/identify/fit_solve.cpp says why each is there).
 

@@ -97,4 +97,10 @@ class ResidualModel {
   virtual void Describe(FitResult& result) const = 0;
 };
 
+/// The residual model of options.method (OutputErrorModel or InverseModel) over `logs`, taken in
+/// the order `index` (CanonicalOrder), from the plant `init`.
+std::unique_ptr<ResidualModel> MakeResidualModel(const std::vector<const LogData*>& logs,
+                                                 const PlantParams<double>& init, const FitOptions& options,
+                                                 const std::vector<std::size_t>& index);
+
 }  // namespace pneutune
