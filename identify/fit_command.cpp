@@ -260,7 +260,7 @@ void AddFitCommand(CLI::App& app) {
          "--tighten", a->tighten,
          "After convergence, refit with the continuity weight multiplied by this factor (e.g. 30): "
          "the segments then act as one trajectory, and the estimates and standard errors reach "
-         "those of a single-shooting fit (2-5x smaller on closed-loop logs; costs ~10 more iterations). "
+         "those of a single-shooting fit (2-5x smaller on closed-loop logs; costs 2-3 more iterations). "
          "Measured over 40 noise seeds, sigma0's 95 % interval then held in 87.5 % of them")
       ->type_name("FACTOR");
   auto* profile_option = cmd->add_option(

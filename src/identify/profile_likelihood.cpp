@@ -55,7 +55,7 @@ struct Profiler {
   std::vector<FreeParameter> full;  ///< recentred at the optimum (θ = 0 there)
   PlantParams<double> optimum;
   std::vector<double> optimum_starts;
-  double cost0 = 0.0, s2 = 1.0, delta = 1.9207;
+  double cost0 = 0.0, s2 = 1.0, delta = kProfileDelta;
   const ProfileOptions& opt;
   int refits = 0, max_refits = 0;
   double lowest_rise = 0.0;
@@ -320,7 +320,7 @@ double ProfileRise(const std::vector<LogData>& logs, const FitResult& r, const s
               pp.model->SavedStarts(),
               pp.solve.final_cost,
               pp.s2,
-              1.9207,
+              kProfileDelta,
               opt,
               0,
               0,

@@ -15,9 +15,9 @@
 //   then the Stribeck drop ΔF, then vs and n, then the film dynamics (only the stages whose
 //   parameters are free run).
 // - Pole-swap restart: with Table 2 the valve pole T_air and the mechanical pole (m+T)/σ2
-//   nearly coincide and swapping them fits almost as well; the first stage (and, unless that
-//   contest was clear, the last) is re-run from the mirrored point and the lower cost wins (the
-//   report says when the two are too close to tell).
+//   nearly coincide and swapping them fits almost as well; the first stage and the last are
+//   re-run from the mirrored point and the lower cost wins (the report says when the two are too
+//   close to tell).
 // - Covariance: the inverse of the information matrix of the free parameters with the segment
 //   states eliminated (the θ block of (JᵀJ)⁻¹), whose near-null directions also name the
 //   parameters that these logs cannot determine.
@@ -135,12 +135,15 @@ struct ParameterProfile {
   double seconds = 0.0;
 };
 
+/// ½·χ²₁(0.95): the rise of the profile cost at a 95 % profile-interval end, in units of s².
+inline constexpr double kProfileDelta = 1.9207;
+
 /// `fit --profile`: which parameters were profiled, at what cost.
 struct ProfileSummary {
   bool ran = false;
-  double delta = 1.9207;      ///< ½·χ²₁(0.95): the cost rise at an end, in units of s²
-  double optimum_cost = 0.0;  ///< the cost the rises are measured from (½Σr², residual units²)
-  double s2 = 0.0;            ///< the residual variance of the standard errors [residual units²]
+  double delta = kProfileDelta;  ///< the cost rise at an end, in units of s²
+  double optimum_cost = 0.0;     ///< the cost the rises are measured from (½Σr², residual units²)
+  double s2 = 0.0;               ///< the residual variance of the standard errors [residual units²]
   int refits = 0;
   int max_refit_iterations = 0;
   double seconds = 0.0;
