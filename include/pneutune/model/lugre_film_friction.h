@@ -3,6 +3,7 @@
 
 #include <cmath>
 
+#include "pneutune/model/cube_root.h"
 #include "pneutune/model/plant_params.h"
 #include "pneutune/model/scalar.h"
 
@@ -91,10 +92,9 @@ class LuGreFilmFriction {
   /// Steady-state film thickness h_ss(v) = (1 − Fc/Fs)·min(|v|/vb, 1)^(2/3)
   /// (the spec's K_f·|v|^(2/3) with K_f = (1 − Fc/Fs)·vb^(−2/3)).
   T FilmSteadyState(const T& abs_v) const {
-    using std::cbrt;
     if (abs_v >= p_.vb) return h_max_;
     const T r = abs_v * inv_vb_;
-    return h_max_ * cbrt(r * r);
+    return h_max_ * CubeRoot(r * r);
   }
 
   /// The velocity terms at speed abs_v = |v|_ε, evaluated exactly. (|v|/vs)^n is a square root
