@@ -45,7 +45,13 @@ struct Refit {
   double cost = 0.0;
   PlantParams<double> params;
   std::string termination;
+  std::string at_bounds;  ///< the other free parameters that ended on a bound ("" none)
 };
+
+/// The fit's own test of "at a bound" (parameter_uncertainty.cpp): θ within 1e-6 of the bound's.
+bool AtTheta(double theta_bound) {
+  return std::isfinite(theta_bound) && std::abs(theta_bound) < 1e-6 * std::max(1.0, std::abs(theta_bound));
+}
 
 /// What every side of every parameter shares: the model (its start states move with each
 /// refit), the optimum the rises are measured from, and the count of refits.
@@ -76,6 +82,18 @@ struct Profiler {
     rf.converged = Converged(st);
     rf.cost = st.final_cost;
     if (std::isfinite(st.final_cost)) rf.params = ApplyFree(rf.params, b.set, b.theta);
+    // Named in the note of a refit that does not converge: measured, with --bound vs=0.005:0.015
+    // on the shipped logs, every refit of Fs-Fc's lower side that ran out of iterations had
+    // ended with vs exactly on its bound (the trust region's steps projected onto the box).
+    if (!rf.converged && std::isfinite(st.final_cost)) {
+      for (const auto& f : Recenter(others, rf.params)) {
+        const int side = AtTheta(f.ThetaLower()) ? -1 : AtTheta(f.ThetaUpper()) ? +1 : 0;
+        if (side == 0) continue;
+        rf.at_bounds += (rf.at_bounds.empty() ? "" : ", ") + Label(f.key) + " at its " +
+                        (side < 0 ? "lower" : "upper") + " bound " +
+                        FormatDouble(side < 0 ? f.lower : f.upper);
+      }
+    }
     return rf;
   }
 
@@ -93,7 +111,7 @@ struct Profiler {
       return end;
     };
     // The fit's own test of "at a bound" (parameter_uncertainty.cpp), so that the two agree.
-    if (std::isfinite(tb) && std::abs(tb) < 1e-6 * std::max(1.0, std::abs(tb)))
+    if (AtTheta(tb))
       return open_at_bound("the estimate is at its " + std::string(name) + " bound " + FormatDouble(bound));
     model.RestoreStarts(optimum_starts);
     PlantParams<double> from = optimum;  // the last converged point on this side, at θ_i = t_from
@@ -117,9 +135,11 @@ struct Profiler {
       if (!rf.converged) {
         model.RestoreStarts(from_starts);  // the next refit starts from a converged point again
         end.status = ProfileEndStatus::kNotConverged;
-        end.note = "the refit at " + Label(f.key) + " = " + FormatDouble(value) +
-                   " did not converge within " + std::to_string(refit_options.max_iterations) +
-                   " iterations (" + rf.termination + ")";
+        end.note =
+            "the refit at " + Label(f.key) + " = " + FormatDouble(value) + " did not converge within " +
+            std::to_string(refit_options.max_iterations) + " iterations (" + rf.termination + ")" +
+            (rf.at_bounds.empty() ? std::string()
+                                  : "; it ended with " + rf.at_bounds + ", which the refit presses against");
         return false;
       }
       from = rf.params;

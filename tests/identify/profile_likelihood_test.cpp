@@ -11,6 +11,7 @@
 #include <limits>
 
 #include "pneutune/io/error.h"
+#include "pneutune/io/json_fields.h"
 #include "synthetic_logs.h"
 
 namespace pneutune {
@@ -205,8 +206,32 @@ TEST_F(ProfileLikelihoodTest, RefitThatDoesNotConvergeIsReportedNotANumber) {
     EXPECT_TRUE(std::isnan(end->value));
     EXPECT_EQ(end->refits, 3);  // the trial, then twice half the step from the optimum
     EXPECT_NE(end->note.find("did not converge"), std::string::npos) << end->note;
+    EXPECT_EQ(end->note.find("it ended with"), std::string::npos) << end->note;  // no bound is near
   }
   EXPECT_NE(FormatFitReport(r).find("[not converged, not converged]"), std::string::npos);
+}
+
+// The same refits with Fc capped at its estimate: on the side where the shift of σ2 pushes Fc
+// up, the refit's step is projected back onto the cap, and the note of the refit that ran out of
+// iterations says which bound it ended on (on the other side Fc moves inward, and nothing is named).
+TEST_F(ProfileLikelihoodTest, RefitThatDoesNotConvergeNamesTheBoundItEndedOn) {
+  ASSERT_TRUE(fit_->ok) << fit_->message;
+  FitResult r = *fit_;
+  const double cap = EstimateOf(r, "Fc").value;
+  r.options.bounds["Fc"] = {kNaN, cap};
+  SetFreeKeyValue(r.initial, "Fc", cap);  // the start must lie within the bounds it is checked against
+  ProfileOptions po;
+  po.keys = {"sigma2"};
+  po.max_refit_iterations = 1;
+  ProfileLikelihood(*logs_, r, po);
+  const ParameterProfile& p = ProfileOf(r, "sigma2");
+  const std::string named = "it ended with Fc at its upper bound " + FormatDouble(cap);
+  int naming = 0;
+  for (const ProfileEnd* end : {&p.lower, &p.upper}) {
+    EXPECT_EQ(end->status, ProfileEndStatus::kNotConverged) << end->note;
+    if (end->note.find(named) != std::string::npos) ++naming;
+  }
+  EXPECT_EQ(naming, 1) << p.lower.note << "\n" << p.upper.note;
 }
 
 // A parameter started against its bound: σ2 may not exceed 200 N·s/m, the truth's is 226.
