@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "pneutune/model/cube_root.h"
+#include "pneutune/model/exp_near_zero.h"
 #include "pneutune/model/plant_params.h"
 #include "pneutune/model/scalar.h"
 
@@ -100,17 +101,13 @@ class LuGreFilmFriction {
   /// The velocity terms at speed abs_v = |v|_ε, evaluated exactly. (|v|/vs)^n is a square root
   /// when n is exactly 0.5 and carries no derivative (the paper's value), else exp(n·ln(|v|/vs)).
   VelocityTerms<T> Terms(const T& abs_v) const {
-    using std::exp;
     VelocityTerms<T> t{abs_v, T(1.0) / abs_v, StribeckExponent(abs_v), T(0.0), FilmSteadyState(abs_v)};
-    t.E = exp(-t.s);
+    t.E = ExpNearZero(-t.s);
     return t;
   }
 
   /// exp(−(|v|/vs)^n), the velocity factor of g [-].
-  T StribeckFactor(const T& abs_v) const {
-    using std::exp;
-    return exp(-StribeckExponent(abs_v));
-  }
+  T StribeckFactor(const T& abs_v) const { return ExpNearZero(-StribeckExponent(abs_v)); }
 
   /// The velocity terms at abs_v from those at a nearby speed: with δ = abs_v/ref.abs_v − 1, by
   /// Taylor series to δ² when |δ| ≤ 1e-6 and both speeds are on the same side of vb, otherwise
@@ -159,13 +156,12 @@ class LuGreFilmFriction {
 
   /// Constants of a step of length dt [s], for the Step overloads below.
   FrictionStepCoefficients<T> Coefficients(double dt) const {
-    using std::exp;
     FrictionStepCoefficients<T> c;
     c.dt = dt;
     c.sigma0_dt = p_.sigma0 * dt;
     c.inv_sigma0_dt = T(1.0) / c.sigma0_dt;
-    c.film_half_p = exp(rate_p_ * (-0.5 * dt));
-    c.film_half_n = exp(rate_n_ * (-0.5 * dt));
+    c.film_half_p = ExpNearZero(rate_p_ * (-0.5 * dt));
+    c.film_half_n = ExpNearZero(rate_n_ * (-0.5 * dt));
     return c;
   }
 
@@ -180,14 +176,13 @@ class LuGreFilmFriction {
   /// constants supplied by the caller.
   FrictionStep<T> Step(const FrictionState<T>& s, const T& v_m, const VelocityTerms<T>& at_v_m,
                        const FrictionStepCoefficients<T>& c) const {
-    using std::exp;
     const double dt = c.dt;
     const T& h_ss = at_v_m.h_ss;
     T e_half;
     if (std::abs(ValueOf(v_m)) > blend_cutoff_) {
       e_half = s.h <= h_ss ? c.film_half_p : c.film_half_n;
     } else {
-      e_half = exp(FilmRate(v_m, s.h, h_ss) * (-0.5 * dt));
+      e_half = ExpNearZero(FilmRate(v_m, s.h, h_ss) * (-0.5 * dt));
     }
     const T dh = (s.h - h_ss) * e_half;
     const T h_mid = h_ss + dh;
