@@ -57,6 +57,12 @@ double FreeParameter::ThetaUpper() const {
   if (transform == ParamTransform::kLog) return std::isfinite(upper) ? std::log(upper / ref) : kInf;
   return std::isfinite(upper) ? (upper - ref) / scale : kInf;
 }
+int FreeParameter::BoundAtReference() const {
+  auto at = [](double t) { return std::isfinite(t) && std::abs(t) < 1e-6 * std::max(1.0, std::abs(t)); };
+  if (at(ThetaUpper())) return +1;
+  if (at(ThetaLower())) return -1;
+  return 0;
+}
 
 std::vector<std::string> DefaultFreeKeys() {
   return {"sigma0", "sigma2", "Fc", "dF", "vs", "T_air", "K_air", "u_bias"};

@@ -249,9 +249,7 @@ void EstimateUncertainty(IdentificationProblem& fin, const MarginalInformation& 
         e.note = e.note.empty() ? "poorly determined: " + os.str() : e.note + " (" + os.str() + ")";
       }
     }
-    const double tl = f.ThetaLower(), tu = f.ThetaUpper();
-    if (std::isfinite(tl) && std::abs(0.0 - tl) < 1e-6 * std::max(1.0, std::abs(tl))) e.at_bound = "lower";
-    if (std::isfinite(tu) && std::abs(tu - 0.0) < 1e-6 * std::max(1.0, std::abs(tu))) e.at_bound = "upper";
+    if (const int side = f.BoundAtReference(); side != 0) e.at_bound = side < 0 ? "lower" : "upper";
     if (!e.at_bound.empty()) {
       result.warnings.push_back(f.key + " is at its " + e.at_bound + " bound (" +
                                 FormatDouble(e.at_bound == "lower" ? f.lower : f.upper) + ")");

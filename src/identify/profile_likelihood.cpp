@@ -48,11 +48,6 @@ struct Refit {
   std::string at_bounds;  ///< the other free parameters that ended on a bound ("" none)
 };
 
-/// The fit's own test of "at a bound" (parameter_uncertainty.cpp): θ within 1e-6 of the bound's.
-bool AtTheta(double theta_bound) {
-  return std::isfinite(theta_bound) && std::abs(theta_bound) < 1e-6 * std::max(1.0, std::abs(theta_bound));
-}
-
 /// What every side of every parameter shares: the model (its start states move with each
 /// refit), the optimum the rises are measured from, and the count of refits.
 struct Profiler {
@@ -87,7 +82,7 @@ struct Profiler {
     // ended with vs exactly on its bound (the trust region's steps projected onto the box).
     if (!rf.converged && std::isfinite(st.final_cost)) {
       for (const auto& f : Recenter(others, rf.params)) {
-        const int side = AtTheta(f.ThetaLower()) ? -1 : AtTheta(f.ThetaUpper()) ? +1 : 0;
+        const int side = f.BoundAtReference();
         if (side == 0) continue;
         rf.at_bounds += (rf.at_bounds.empty() ? "" : ", ") + Label(f.key) + " at its " +
                         (side < 0 ? "lower" : "upper") + " bound " +
@@ -111,7 +106,7 @@ struct Profiler {
       return end;
     };
     // The fit's own test of "at a bound" (parameter_uncertainty.cpp), so that the two agree.
-    if (AtTheta(tb))
+    if (f.BoundAtReference() == side)
       return open_at_bound("the estimate is at its " + std::string(name) + " bound " + FormatDouble(bound));
     model.RestoreStarts(optimum_starts);
     PlantParams<double> from = optimum;  // the last converged point on this side, at θ_i = t_from

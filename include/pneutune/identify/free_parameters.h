@@ -54,6 +54,9 @@ struct FreeParameter {
   }
   double ThetaLower() const;
   double ThetaUpper() const;
+  /// The bound the reference value (θ = 0) lies on: −1 the lower, +1 the upper, 0 neither (θ
+  /// within 1e-6 of the bound's, relative beyond 1). The one test of "at a bound".
+  int BoundAtReference() const;
 };
 
 /// The default free set (README.md, "Identify"): sigma0, sigma2, Fc, Fs (as ΔF), vs, T_air, K_air, u_bias.
