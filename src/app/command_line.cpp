@@ -3,6 +3,7 @@
 #include <exception>
 #include <iostream>
 
+#include "pneutune/io/atomic_file.h"
 #include "pneutune/io/error.h"
 
 namespace pneutune::app {
@@ -14,6 +15,7 @@ int ExitCode() { return g_exit_code; }
 void SetExitCode(int code) { g_exit_code = code; }
 
 int RunCommandLine(CLI::App& app, int argc, char** argv, const std::string& program) {
+  RemoveTemporariesOnSignal();  // Ctrl-C during a write leaves no "<out>.tmp.*" behind
   const auto commands = [&app] {
     std::string list;
     for (const CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; }))

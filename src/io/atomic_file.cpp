@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <cerrno>
+#include <csignal>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -16,19 +17,89 @@ namespace pneutune {
 
 namespace {
 std::atomic<unsigned> g_tmp_counter{0};
+
+// Temporaries a signal handler must remove. The handler only reads `armed` and the path it
+// guards (lock-free atomics and unlink are async-signal-safe); a slot's path is written before
+// it is armed and is not reused until it is disarmed.
+constexpr int kSlots = 32;
+constexpr std::size_t kMaxPath = 4096;
+struct TemporarySlot {
+  std::atomic<bool> claimed{false};
+  std::atomic<bool> armed{false};
+  char path[kMaxPath] = {};
+};
+TemporarySlot g_slots[kSlots];
+static_assert(std::atomic<bool>::is_always_lock_free);
+
+int RegisterTemporary(const std::string& tmp) {
+  if (tmp.size() >= kMaxPath) return -1;
+  for (int i = 0; i < kSlots; ++i) {
+    bool expected = false;
+    if (!g_slots[i].claimed.compare_exchange_strong(expected, true)) continue;
+    std::memcpy(g_slots[i].path, tmp.c_str(), tmp.size() + 1);
+    g_slots[i].armed.store(true, std::memory_order_release);
+    return i;
+  }
+  return -1;  // more than kSlots outputs open at once: that one is not removed on a signal
 }
 
-AtomicFile::AtomicFile(std::string path) : path_(std::move(path)) {
-  tmp_ = path_ + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(g_tmp_counter++);
+void Unregister(int slot) {
+  if (slot < 0) return;
+  g_slots[slot].armed.store(false, std::memory_order_release);
+  g_slots[slot].claimed.store(false, std::memory_order_release);
+}
+
+extern "C" void RemoveTemporariesAndDie(int sig) {
+  for (TemporarySlot& s : g_slots) {
+    if (s.armed.load(std::memory_order_acquire)) ::unlink(s.path);
+  }
+  struct sigaction dfl {};
+  dfl.sa_handler = SIG_DFL;
+  sigemptyset(&dfl.sa_mask);
+  sigaction(sig, &dfl, nullptr);
+  ::raise(sig);
+}
+}  // namespace
+
+void RemoveTemporariesOnSignal() {
+  for (int sig : {SIGINT, SIGTERM, SIGHUP}) {
+    struct sigaction old {};
+    if (sigaction(sig, nullptr, &old) != 0 || old.sa_handler != SIG_DFL) continue;  // keep nohup's SIG_IGN
+    struct sigaction sa {};
+    sa.sa_handler = RemoveTemporariesAndDie;
+    sigemptyset(&sa.sa_mask);
+    sigaction(sig, &sa, nullptr);
+  }
+}
+
+AtomicFile::AtomicFile(std::string path) : path_(std::move(path)), target_(path_) {
+  struct stat st {};
+  const bool exists = ::stat(path_.c_str(), &st) == 0;  // follows symbolic links
+  if (exists && !S_ISREG(st.st_mode) && !S_ISDIR(st.st_mode)) {
+    direct_ = true;
+    f_ = std::fopen(path_.c_str(), "wb");
+    if (!f_) throw InputError(path_ + ": cannot open for writing: " + std::strerror(errno));
+    return;
+  }
+  struct stat lst {};
+  if (exists && ::lstat(path_.c_str(), &lst) == 0 && S_ISLNK(lst.st_mode)) {
+    std::error_code ec;
+    const std::filesystem::path resolved = std::filesystem::canonical(path_, ec);
+    if (!ec) target_ = resolved.string();
+  }
+  tmp_ = target_ + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(g_tmp_counter++);
   f_ = std::fopen(tmp_.c_str(), "wb");
   if (!f_) throw InputError(path_ + ": cannot open for writing: " + std::strerror(errno));
+  slot_ = RegisterTemporary(tmp_);
+  if (exists && S_ISREG(st.st_mode)) ::fchmod(::fileno(f_), st.st_mode & 07777);
 }
 
 AtomicFile::~AtomicFile() {
   if (f_) {
     std::fclose(f_);
-    std::remove(tmp_.c_str());
+    if (!direct_) std::remove(tmp_.c_str());
   }
+  Unregister(slot_);
 }
 
 void AtomicFile::Write(const std::string& s) {
@@ -40,19 +111,34 @@ void AtomicFile::Write(const std::string& s) {
 
 void AtomicFile::Commit() {
   if (!f_) throw InputError(path_ + ": committed twice");
+  if (direct_) {
+    // A device or pipe: nothing to sync or rename, but a full device (/dev/full) must fail.
+    const bool ok = std::fflush(f_) == 0;
+    const int err = errno;
+    const bool closed = std::fclose(f_) == 0;
+    f_ = nullptr;
+    if (!ok || !closed) throw InputError(path_ + ": write failed: " + std::strerror(ok ? errno : err));
+    return;
+  }
   const bool ok = std::fflush(f_) == 0 && ::fsync(::fileno(f_)) == 0;
   const int err = errno;
   const bool closed = std::fclose(f_) == 0;
   f_ = nullptr;
   if (!ok || !closed) {
     std::remove(tmp_.c_str());
+    Unregister(slot_);
+    slot_ = -1;
     throw InputError(path_ + ": write failed: " + std::strerror(err));
   }
-  if (std::rename(tmp_.c_str(), path_.c_str()) != 0) {
+  if (std::rename(tmp_.c_str(), target_.c_str()) != 0) {
     const int e = errno;
     std::remove(tmp_.c_str());
+    Unregister(slot_);
+    slot_ = -1;
     throw InputError(path_ + ": cannot replace file: " + std::strerror(e));
   }
+  Unregister(slot_);
+  slot_ = -1;
 }
 
 void WriteFileAtomic(const std::string& path, const std::string& content) {

@@ -12,18 +12,29 @@ static_assert(std::atomic<int>::is_always_lock_free);
 extern "C" void OnStopSignal(int sig) { g_stop_signal.store(sig, std::memory_order_relaxed); }
 }  // namespace
 
+namespace {
+// The actions in place before InstallStopSignalHandlers (e.g. the removal of temporary files,
+// atomic_file.h), restored by RemoveStopSignalHandlers.
+struct sigaction g_previous_int {
+}, g_previous_term{};
+bool g_installed = false;
+}  // namespace
+
 void InstallStopSignalHandlers() {
   struct sigaction sa {};
   sa.sa_handler = OnStopSignal;
   sigemptyset(&sa.sa_mask);
   sa.sa_flags = SA_RESETHAND;
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
+  sigaction(SIGINT, &sa, g_installed ? nullptr : &g_previous_int);
+  sigaction(SIGTERM, &sa, g_installed ? nullptr : &g_previous_term);
+  g_installed = true;
 }
 
 void RemoveStopSignalHandlers() {
-  std::signal(SIGINT, SIG_DFL);
-  std::signal(SIGTERM, SIG_DFL);
+  if (!g_installed) return;
+  sigaction(SIGINT, &g_previous_int, nullptr);
+  sigaction(SIGTERM, &g_previous_term, nullptr);
+  g_installed = false;
 }
 
 bool StopRequested() { return g_stop_signal.load(std::memory_order_relaxed) != 0; }

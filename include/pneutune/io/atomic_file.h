@@ -1,6 +1,9 @@
 #pragma once
 // Outputs are written to a temporary file beside the target and renamed over it only when
 // complete, so an interrupted run never leaves a half-written file or destroys the old one.
+// A target that is not a regular file (/dev/null, /dev/stdout, a FIFO) is written directly:
+// renaming over it would replace the device with a file. A symbolic link keeps pointing where it
+// did: the temporary goes beside the file it names. An existing file keeps its permissions.
 
 #include <cstdio>
 #include <string>
@@ -8,10 +11,13 @@
 
 namespace pneutune {
 
-/// A file being written; becomes `path` on Commit(), is removed if destroyed uncommitted.
+/// A file being written; becomes `path` on Commit(), is removed if destroyed uncommitted (or
+/// if the process is stopped by a signal, see RemoveTemporariesOnSignal).
 class AtomicFile {
  public:
-  /// Opens "<path>.tmp.<pid>" for writing. Throws InputError naming `path` if it cannot.
+  /// Opens "<target>.tmp.<pid>.<n>" for writing (target: `path`, or the file a symbolic link
+  /// `path` names), or `path` itself if it is a device or FIFO. Throws InputError naming `path`
+  /// if it cannot.
   explicit AtomicFile(std::string path);
   ~AtomicFile();
   AtomicFile(const AtomicFile&) = delete;
@@ -24,9 +30,16 @@ class AtomicFile {
   const std::string& path() const { return path_; }
 
  private:
-  std::string path_, tmp_;
+  std::string path_, target_, tmp_;
   std::FILE* f_ = nullptr;
+  bool direct_ = false;  // writing to a device or FIFO: no temporary, no rename
+  int slot_ = -1;        // registered for removal on a signal
 };
+
+/// Makes SIGINT, SIGTERM and SIGHUP remove the temporaries of every AtomicFile still being
+/// written, then end the process as the signal would have. Signals already ignored stay ignored;
+/// handlers installed later (a cooperative stop) take precedence while they are installed.
+void RemoveTemporariesOnSignal();
 
 /// Writes `content` to `path` atomically.
 void WriteFileAtomic(const std::string& path, const std::string& content);
