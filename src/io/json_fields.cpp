@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <unordered_set>
+#include <vector>
 
 #include "pneutune/io/atomic_file.h"
 #include "pneutune/io/error.h"
@@ -51,8 +53,60 @@ nlohmann::json PickSections(const nlohmann::json& j, std::span<const std::string
 }
 
 nlohmann::json ParseJson(const std::string& text, const std::string& source) {
+  // Two things JSON allows and nlohmann accepts that a parameter file must not contain:
+  // - a key twice in one object ("K": 20, "K": 1e9): nlohmann keeps the last silently;
+  // - nesting far beyond any pneutune file (they nest ≤ 8 levels): copying or writing a value
+  //   nested 10^5 deep recurses once per level and overflows the stack.
+  constexpr int kMaxDepth = 64;
+  std::vector<std::unordered_set<std::string>> seen;  // keys of each open object ({} for arrays)
+  std::vector<std::string> path;                      // key (or "[]") at each open level
+  auto key_path = [&path](const std::string& last) {
+    std::string w;
+    auto add = [&w](const std::string& k) {
+      if (k == "[]")
+        w += k;
+      else if (!k.empty())
+        w += (w.empty() ? "" : ".") + k;
+    };
+    for (const std::string& k : path) add(k);
+    add(last);
+    return w;
+  };
+  using Event = nlohmann::json::parse_event_t;
+  const nlohmann::json::parser_callback_t check = [&](int /*depth*/, Event event, nlohmann::json& parsed) {
+    switch (event) {
+      case Event::object_start:
+      case Event::array_start:
+        if (static_cast<int>(seen.size()) >= kMaxDepth) {
+          throw InputError(source + ": " + (path.empty() ? std::string("top level") : key_path("")) +
+                           ": JSON nested more than " + std::to_string(kMaxDepth) +
+                           " levels deep; no pneutune file nests like that");
+        }
+        seen.emplace_back();
+        path.emplace_back(event == Event::array_start ? "[]" : "");
+        break;
+      case Event::key: {
+        const std::string& key = parsed.get_ref<const std::string&>();
+        if (!seen.back().insert(key).second) {
+          path.back().clear();
+          throw InputError(source + ": duplicate key \"" + key_path(key) +
+                           "\" (only one value would be used; remove the other)");
+        }
+        path.back() = key;
+        break;
+      }
+      case Event::object_end:
+      case Event::array_end:
+        seen.pop_back();
+        path.pop_back();
+        break;
+      case Event::value:
+        break;
+    }
+    return true;
+  };
   try {
-    return nlohmann::json::parse(text);
+    return nlohmann::json::parse(text, check);
   } catch (const nlohmann::json::parse_error& e) {
     std::string what = e.what();
     const auto pos = what.find("parse error");
