@@ -1,8 +1,11 @@
 #include "experiment_flags.h"
 
+#include <filesystem>
 #include <nlohmann/json.hpp>
 
+#include "pneutune/io/error.h"
 #include "pneutune/io/experiment_json.h"
+#include "pneutune/io/json_fields.h"
 
 namespace pneutune::app {
 
@@ -62,7 +65,20 @@ Experiment BuildExperiment(const ExperimentFlags& a) {
 
 std::vector<std::string> ExperimentInputs(const ExperimentFlags& f) {
   std::vector<std::string> in;
-  if (!f.experiment.empty()) in.push_back(f.experiment);
+  if (!f.experiment.empty()) {
+    in.push_back(f.experiment);
+    // The trajectory an experiment file names (relative to the file) is an input too. A file
+    // that cannot be read here is reported by the experiment reader, with its line and key.
+    try {
+      const nlohmann::json j = ReadJsonFile(f.experiment);
+      if (j.is_object() && j.contains("trajectory_csv") && j.at("trajectory_csv").is_string()) {
+        std::filesystem::path p(j.at("trajectory_csv").get<std::string>());
+        if (p.is_relative()) p = std::filesystem::path(f.experiment).parent_path() / p;
+        in.push_back(p.string());
+      }
+    } catch (const InputError&) {
+    }
+  }
   if (!f.trajectory.empty()) in.push_back(f.trajectory);
   return in;
 }

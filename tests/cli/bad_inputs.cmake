@@ -23,6 +23,11 @@ if(NOT link_result EQUAL 0)
   set(skip_hardlink-to-log.csv TRUE)
 endif()
 file(MAKE_DIRECTORY "${WORK}/a-directory.csv")
+# A trajectory named by an experiment file, and one where compare writes its plot data.
+file(WRITE "${WORK}/traj-exp/traj.csv" "t,r\n0,0\n1,0.001\n3,0.001\n")
+file(WRITE "${WORK}/traj-exp/exp.json" "{\"reference\": \"trajectory\", \"trajectory_csv\": \"traj.csv\"}\n")
+file(MAKE_DIRECTORY "${WORK}/cmp-traj")
+file(COPY_FILE "${WORK}/traj-exp/traj.csv" "${WORK}/cmp-traj/compare_1.csv")
 # A 2 GiB file of holes: never committed, takes no disk space, must be refused from its size.
 find_program(TRUNCATE truncate)
 set(sparse_ok FALSE)
