@@ -1,12 +1,14 @@
 #include "pneutune/tune/closed_loop_objective.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 
 #include "pneutune/io/error.h"
 #include "pneutune/io/json_fields.h"
 #include "pneutune/sim/closed_loop.h"
 #include "pneutune/tune/gain_map.h"
+#include "pneutune/tune/stop_signal.h"
 
 namespace pneutune::tune {
 namespace {
@@ -57,12 +59,20 @@ ControllerSpec ClosedLoopObjective::SpecAt(const std::vector<double>& u) const {
   return WithGains(base_, space_.Decode(u));
 }
 
-ClosedLoopObjective::Detail ClosedLoopObjective::EvaluateSpec(const ControllerSpec& spec) const {
+ClosedLoopObjective::Detail ClosedLoopObjective::EvaluateSpec(const ControllerSpec& spec,
+                                                              bool stoppable) const {
   Detail d;
   d.spec = spec;
   const std::size_t n = set_.scenarios.size();
   d.metrics.resize(n);
-  auto run = [&](std::size_t i) { d.metrics[i] = runner_(d.spec, set_.scenarios[i]); };
+  std::atomic<bool> stopped{false};
+  auto run = [&](std::size_t i) {
+    if (stoppable && StopRequested()) {
+      stopped.store(true, std::memory_order_relaxed);
+      return;
+    }
+    d.metrics[i] = runner_(d.spec, set_.scenarios[i]);
+  };
   if (dispatch_) {
     d.metrics = dispatch_(d.spec);
     if (d.metrics.size() != n) {
@@ -74,6 +84,7 @@ ClosedLoopObjective::Detail ClosedLoopObjective::EvaluateSpec(const ControllerSp
   } else {
     for (std::size_t i = 0; i < n; ++i) run(i);
   }
+  if (stopped.load(std::memory_order_relaxed)) throw EvaluationStopped();
 
   const bool ppc = spec.kind() == ControllerKind::kPpcSmc;
   const double fail = 10.0 * options_.failure_cost;

@@ -183,6 +183,11 @@ class OptimizationRun {
     last_x_.assign(x, x + n);
     try {
       last_ = problem_.objective(last_x_);
+    } catch (const EvaluationStopped&) {
+      have_last_ = false;  // last_x_ no longer matches last_
+      interrupted_ = true;
+      if (opt_) nlopt_force_stop(opt_);
+      return nullptr;
     } catch (...) {
       error_ = std::current_exception();
       if (opt_) nlopt_force_stop(opt_);

@@ -71,7 +71,7 @@ VariationOptions ParseVariation(const std::string& text, VariationOptions v) {
     double n = 0;
     if (!ParseFiniteNumber(spec.substr(x + 1), n) || n < 1 || n != std::floor(n) || n > 100000) {
       throw InputError("scenarios.variation '" + text +
-                       "': expected a sample count >= 1 after 'x', e.g. box:20x8");
+                       "': expected a whole sample count from 1 to 100000 after 'x', e.g. box:20x8");
     }
     v.samples = static_cast<std::size_t>(n);
     spec = spec.substr(0, x);
@@ -151,6 +151,18 @@ void ScenarioOptions::Validate() const {
       throw InputError("scenarios: expected non-zero finite steps, got " + FormatDouble(s));
   }
   if (noise_seeds == 0) throw InputError("scenarios: expected at least one noise seed, got 0");
+  // Every evaluation runs every scenario (~10 ms each for a 3 s run): beyond 1e5 scenarios one
+  // evaluation takes longer than a quarter of an hour.
+  const double plants = variation.kind == VariationKind::kNone ? 1.0
+                                                               : static_cast<double>(variation.samples) +
+                                                                     (variation.include_nominal ? 1.0 : 0.0);
+  const double total = static_cast<double>(steps.size()) * static_cast<double>(noise_seeds) * plants;
+  if (total > 1e5) {
+    throw InputError(
+        "scenarios: " + std::to_string(steps.size()) + " steps × " + std::to_string(noise_seeds) +
+        " noise seeds × " + FormatDouble(plants) + " plants = " + FormatDouble(total) +
+        " scenarios per evaluation; expected at most 100000 (fewer steps, noise seeds or plants)");
+  }
   if (variation.kind != VariationKind::kNone) {
     if (variation.samples == 0)
       throw InputError("scenarios.variation.samples: expected at least one plant sample, got 0");

@@ -9,6 +9,7 @@
 #include <limits>
 
 #include "pneutune/tune/gain_map.h"
+#include "pneutune/tune/stop_signal.h"
 
 namespace pneutune::tune {
 namespace {
@@ -51,6 +52,28 @@ TEST(ClosedLoopObjectiveTest, NormalizedSumAndMax) {
       f.space, f.spec, f.set, [](const ControllerSpec&, const Scenario& s) { return LinearMetrics(s); }, o,
       3.0, nullptr);
   EXPECT_DOUBLE_EQ(max.EvaluateSpec(f.spec).eval.cost, 6e-6);  // the 3 mm step, unnormalized
+}
+
+// A stop requested in the middle of an optimizer's evaluation abandons it after the scenario
+// running at the time (here the second of four): the optimizer's call throws, so the partial
+// cost is never compared; the report's evaluation of a point (EvaluateSpec) runs to the end.
+TEST(ClosedLoopObjectiveTest, StopRequestedMidEvaluationAbandonsIt) {
+  Fixture f;
+  ASSERT_EQ(f.set.scenarios.size(), 4u);
+  int runs = 0;
+  auto runner = [&runs](const ControllerSpec&, const Scenario& s) {
+    if (++runs == 2) RequestStop();
+    return LinearMetrics(s);
+  };
+  const ClosedLoopObjective obj(f.space, f.spec, f.set, runner, ObjectiveOptions{}, 3.0, nullptr);
+  ClearStop();
+  const std::vector<double> u(f.space.size(), 0.5);
+  EXPECT_THROW(obj(u), EvaluationStopped);
+  EXPECT_EQ(runs, 2);
+  runs = 0;
+  EXPECT_DOUBLE_EQ(obj.EvaluateSpec(f.spec).eval.cost, 8e-6);  // still stop-requested: runs all four
+  EXPECT_EQ(runs, 4);
+  ClearStop();
 }
 
 TEST(ClosedLoopObjectiveTest, ConstraintValues) {

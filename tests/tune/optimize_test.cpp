@@ -235,6 +235,32 @@ TEST(OptimizeTest, StopRequestReturnsBestSoFar) {
   EXPECT_EQ(last.evaluations, 100u);
 }
 
+// An evaluation abandoned by a stop (the objective throws EvaluationStopped, as
+// ClosedLoopObjective does between two scenarios) does not count and is not a candidate.
+TEST(OptimizeTest, EvaluationStoppedMidwayDoesNotCount) {
+  Problem p = Quadratic();
+  const Objective inner = p.objective;
+  int calls = 0;
+  p.objective = [&](const std::vector<double>& x) {
+    if (++calls == 100) {
+      RequestStop();
+      throw EvaluationStopped();
+    }
+    return inner(x);
+  };
+  OptimizeOptions o;
+  o.global_evals = 1000;
+  o.local_evals = 100;
+  ClearStop();
+  const OptimizeResult r = Optimize(p, o);
+  ClearStop();
+  EXPECT_TRUE(r.interrupted);
+  EXPECT_EQ(r.evaluations, 99u);
+  EXPECT_EQ(calls, 100);
+  EXPECT_EQ(r.stages.size(), 1u);
+  EXPECT_TRUE(std::isfinite(r.best.cost));
+}
+
 TEST(OptimizeTest, CheckpointEveryNAndResumeStartsLocalStageFromBest) {
   OptimizeOptions o;
   o.global_evals = 120;

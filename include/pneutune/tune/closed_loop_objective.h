@@ -84,11 +84,13 @@ class ClosedLoopObjective {
   };
 
   /// Cost and constraints at the unit-box point u.
-  Evaluation operator()(const std::vector<double>& u) const { return EvaluateSpec(SpecAt(u)).eval; }
+  /// What the optimizer calls: throws EvaluationStopped (stop_signal.h) if a stop is requested
+  /// before the last scenario has run, so that a stop does not wait for a whole evaluation.
+  Evaluation operator()(const std::vector<double>& u) const { return EvaluateSpec(SpecAt(u), true).eval; }
   /// Everything about one point (for the report of the best one).
   Detail Evaluate(const std::vector<double>& u) const { return EvaluateSpec(SpecAt(u)); }
   /// Everything about a given gain set (e.g. the start gains).
-  Detail EvaluateSpec(const ControllerSpec& spec) const;
+  Detail EvaluateSpec(const ControllerSpec& spec, bool stoppable = false) const;
 
   ControllerSpec SpecAt(const std::vector<double>& u) const;
   /// Replaces the local scenario loop (pool or serial) by `dispatch`; an empty one restores it.

@@ -3,6 +3,8 @@
 // before every objective evaluation (then nlopt_force_stop), so the best-so-far is written and
 // the process exits cleanly instead of dying mid-file.
 
+#include <exception>
+
 namespace pneutune::tune {
 
 /// Installs handlers for SIGINT and SIGTERM that only set the stop flag. A second signal of
@@ -23,5 +25,12 @@ void RequestStop();
 void PropagateStop(int signal);
 /// Clears the flag (before a new run).
 void ClearStop();
+
+/// Thrown by an objective that saw a stop request in the middle of an evaluation (between two
+/// closed-loop runs): the evaluation is abandoned and does not count, so a stop takes one run,
+/// not one evaluation (which can be thousands of runs).
+struct EvaluationStopped : std::exception {
+  const char* what() const noexcept override { return "evaluation stopped by a stop request"; }
+};
 
 }  // namespace pneutune::tune
