@@ -77,7 +77,6 @@ void RunCompare(const CompareArgs& a) {
     }
   }
 
-  std::filesystem::create_directories(a.out_dir);
   const std::filesystem::path dir(a.out_dir);
   const std::string md = (dir / (a.name + ".md")).string(), csv = (dir / (a.name + ".csv")).string();
   std::vector<std::string> inputs = a.gains;
@@ -92,6 +91,36 @@ void RunCompare(const CompareArgs& a) {
     for (const char* ext : {".gp", ".png", ".svg"}) RefuseOverwrite((dir / (a.name + ext)).string(), inputs);
   }
 
+  // The plants of --plants are drawn before any run, so that a bad variation or fit section fails
+  // before the first output is written.
+  std::vector<PlantParams<double>> plants;
+  tune::VariationOptions v;
+  const std::string rpath = (dir / (a.name + "_robust.md")).string(),
+                    rcsv = (dir / (a.name + "_robust.csv")).string();
+  if (!a.plants.empty()) {
+    RefuseOverwrite(rpath, inputs);
+    RefuseOverwrite(rcsv, inputs);
+    v.seed = a.plants_seed;
+    if (!a.vary.empty()) {
+      v.params_explicit = true;
+      v.params.clear();
+      v.params = SplitList(a.vary);
+    }
+    // The library options that --plants and --vary set, for errors (option_flags.h).
+    constexpr OptionFlag kPlantsFlags[] = {{"scenarios.variation.samples", "--plants"},
+                                           {"scenarios.variation.params", "--vary"},
+                                           {"scenarios.variation", "--plants"}};
+    v = NamingFlags(kPlantsFlags, [&] { return tune::ParseVariation(a.plants, v); });
+    if (v.kind == tune::VariationKind::kNone)
+      throw InputError("--plants: expected box:PERCENTxN or fit[:SCALE]xN");
+    tune::ScenarioOptions check;
+    check.variation = v;
+    NamingFlags(kPlantsFlags, [&] { check.Validate(); });
+    const nlohmann::json fit = plant.extra.contains("fit") ? plant.extra.at("fit") : nlohmann::json();
+    plants = NamingFlags(kPlantsFlags,
+                         [&] { return tune::SamplePlants(plant.params, v, v.samples, fit, a.plant); });
+  }
+  std::filesystem::create_directories(a.out_dir);
   const auto runs = tune::RunComparison(plant.params, model.params, entries, x, !a.no_plot, a.threads);
   std::string title = a.title;
   if (title.empty()) {
@@ -115,26 +144,6 @@ void RunCompare(const CompareArgs& a) {
   std::printf("compare: wrote %s and %s\n", md.c_str(), csv.c_str());
   if (!plot_note.empty()) std::printf("%s\n", plot_note.c_str());
   if (!a.plants.empty()) {
-    tune::VariationOptions v;
-    v.seed = a.plants_seed;
-    if (!a.vary.empty()) {
-      v.params_explicit = true;
-      v.params.clear();
-      v.params = SplitList(a.vary);
-    }
-    // The library options that --plants and --vary set, for errors (option_flags.h).
-    constexpr OptionFlag kPlantsFlags[] = {{"scenarios.variation.samples", "--plants"},
-                                           {"scenarios.variation.params", "--vary"},
-                                           {"scenarios.variation", "--plants"}};
-    v = NamingFlags(kPlantsFlags, [&] { return tune::ParseVariation(a.plants, v); });
-    if (v.kind == tune::VariationKind::kNone)
-      throw InputError("--plants: expected box:PERCENTxN or fit[:SCALE]xN");
-    tune::ScenarioOptions check;
-    check.variation = v;
-    NamingFlags(kPlantsFlags, [&] { check.Validate(); });
-    const nlohmann::json fit = plant.extra.contains("fit") ? plant.extra.at("fit") : nlohmann::json();
-    const auto plants = NamingFlags(
-        kPlantsFlags, [&] { return tune::SamplePlants(plant.params, v, v.samples, fit, a.plant); });
     const auto rows = tune::RunRobustness(plants, model.params, entries, x, a.threads);
     const std::string note = std::to_string(plants.size()) + " plants drawn from " + a.plants + " around " +
                              a.plant + " (seed " + std::to_string(a.plants_seed) +
@@ -142,10 +151,6 @@ void RunCompare(const CompareArgs& a) {
                              "; same experiment as above.";
     const std::string rmd = tune::RobustnessMarkdown(
         rows, "Robustness over " + std::to_string(plants.size()) + " plants (" + a.plants + ")", note);
-    const std::string rpath = (dir / (a.name + "_robust.md")).string(),
-                      rcsv = (dir / (a.name + "_robust.csv")).string();
-    RefuseOverwrite(rpath, inputs);
-    RefuseOverwrite(rcsv, inputs);
     writes.Write([&] { WriteFileAtomic(rpath, rmd); });
     writes.Write([&] { tune::WriteRobustnessCsv(rcsv, rows); });
     std::printf("%s\ncompare: wrote %s and %s\n", rmd.c_str(), rpath.c_str(), rcsv.c_str());

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "pneutune/io/error.h"
+#include "pneutune/model/plant_params.h"
 
 namespace pneutune {
 
@@ -17,6 +18,16 @@ nlohmann::json NumberOrNull(double x) {
 [[noreturn]] void Bad(const std::string& source, const std::string& where, const std::string& expected,
                       const nlohmann::json& got) {
   throw InputError(source + ": fit." + where + ": expected " + expected + ", got " + got.dump());
+}
+
+// The keys a fit section may carry: the plant file's parameter keys and "dF", the gap Fs − Fc the
+// fit estimates in place of Fs.
+bool IsFitKey(const std::string& key) { return key == "dF" || PlantParamIndex(key) < kNumPlantParams; }
+
+std::string FitKeyList() {
+  std::string list = "dF";
+  for (const PlantParamName& n : kPlantParamNames) list += ", " + std::string(n.key);
+  return list;
 }
 
 }  // namespace
@@ -75,6 +86,10 @@ FitUncertainty ReadFitUncertainty(const nlohmann::json& fit, const std::string& 
   if (!se.is_object()) Bad(source, "standard_errors", "an object {key: standard error}", se);
   for (auto it = se.begin(); it != se.end(); ++it) {
     const nlohmann::json& v = it.value();
+    if (!IsFitKey(it.key())) {
+      throw InputError(source + ": fit.standard_errors." + it.key() +
+                       ": unknown parameter key (expected one of: " + FitKeyList() + ")");
+    }
     if (v.is_null()) {
       u.standard_errors.emplace_back(it.key(), std::nullopt);
     } else if (v.is_number() && std::isfinite(v.get<double>()) && v.get<double>() >= 0.0) {
@@ -94,7 +109,15 @@ FitUncertainty ReadFitUncertainty(const nlohmann::json& fit, const std::string& 
   }
   for (const auto& k : cor.at("keys")) {
     if (!k.is_string()) Bad(source, "correlation.keys", "an array of parameter keys", k);
-    u.correlation_keys.push_back(k.get<std::string>());
+    const std::string key = k.get<std::string>();
+    if (!IsFitKey(key)) {
+      throw InputError(source + ": fit.correlation.keys: unknown parameter key \"" + key +
+                       "\" (expected one of: " + FitKeyList() + ")");
+    }
+    if (std::find(u.correlation_keys.begin(), u.correlation_keys.end(), key) != u.correlation_keys.end()) {
+      throw InputError(source + ": fit.correlation.keys: \"" + key + "\" appears twice");
+    }
+    u.correlation_keys.push_back(key);
   }
   const std::size_t n = u.correlation_keys.size();
   const nlohmann::json m = cor.value("matrix", nlohmann::json());
@@ -117,6 +140,25 @@ FitUncertainty ReadFitUncertainty(const nlohmann::json& fit, const std::string& 
       row[j] = c.get<double>();
     }
     u.correlation.push_back(std::move(row));
+  }
+  // A correlation matrix has ones on its diagonal and is symmetric; the fit writes it so (up to
+  // the rounding of 17 digits), and the sampler relies on both.
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::string at = "correlation.matrix[" + std::to_string(i) + "]";
+    const double d = u.correlation[i][i];
+    if (!std::isnan(d) && std::abs(d - 1.0) > 1e-9) {
+      Bad(source, at + "[" + std::to_string(i) + "]", "1 (a diagonal entry of a correlation matrix) or null",
+          nlohmann::json(d));
+    }
+    for (std::size_t j = 0; j < i; ++j) {
+      const double a = u.correlation[i][j], b = u.correlation[j][i];
+      if (std::isnan(a) != std::isnan(b) || (!std::isnan(a) && std::abs(a - b) > 1e-9)) {
+        Bad(source, at + "[" + std::to_string(j) + "]",
+            "the value at [" + std::to_string(j) + "][" + std::to_string(i) + "] (a symmetric matrix), " +
+                NumberOrNull(b).dump(),
+            NumberOrNull(a));
+      }
+    }
   }
   return u;
 }

@@ -178,16 +178,20 @@ void ScenarioOptions::Validate() const {
 
 namespace {
 
-// Lower Cholesky factor of the covariance diag(se)·C·diag(se); jittered, then diagonal, if C is not
-// positive definite (rounded correlations can be slightly indefinite).
+// Lower Cholesky factor of the covariance diag(se)·C·diag(se), with up to 1e-3 added to C's
+// diagonal if C is not positive definite (rounded correlations can be slightly indefinite). A C
+// that needs more is no correlation matrix: refused, naming the file (it used to be replaced by
+// the identity without a word, i.e. the parameters drawn as independent).
 std::vector<std::vector<double>> CovarianceFactor(const std::vector<double>& se,
-                                                  const std::vector<std::vector<double>>& corr) {
+                                                  const std::vector<std::vector<double>>& corr,
+                                                  const std::vector<std::string>& keys,
+                                                  const std::string& source) {
   const std::size_t n = se.size();
-  for (double jitter : {0.0, 1e-9, 1e-6, 1e-3, -1.0}) {
+  for (double jitter : {0.0, 1e-9, 1e-6, 1e-3}) {
     std::vector<std::vector<double>> a(n, std::vector<double>(n, 0.0)), l = a;
     for (std::size_t i = 0; i < n; ++i) {
       for (std::size_t j = 0; j < n; ++j) {
-        const double c = jitter < 0 ? (i == j ? 1.0 : 0.0) : corr[i][j] + (i == j ? jitter : 0.0);
+        const double c = corr[i][j] + (i == j ? jitter : 0.0);
         a[i][j] = se[i] * se[j] * c;
       }
     }
@@ -208,7 +212,11 @@ std::vector<std::vector<double>> CovarianceFactor(const std::vector<double>& se,
     }
     if (ok) return l;
   }
-  return {};  // unreachable: the diagonal case always factors
+  std::string list;
+  for (const std::string& k : keys) list += (list.empty() ? "" : ", ") + k;
+  throw InputError(source + ": fit.correlation: the correlations of " + list +
+                   " are not positive semi-definite, even with 1e-3 added to the diagonal: not a "
+                   "correlation matrix (fitted parameters cannot be drawn from it)");
 }
 
 }  // namespace
@@ -236,7 +244,7 @@ std::vector<PlantParams<double>> SamplePlants(const PlantParams<double>& nominal
     for (std::size_t i = 0; i < keys.size(); ++i) {
       for (std::size_t j = 0; j < keys.size(); ++j) corr[i][j] = u.Correlation(keys[i], keys[j]);
     }
-    chol = CovarianceFactor(se, corr);
+    chol = CovarianceFactor(se, corr, keys, fit_source);
   }
   Rng rng(v.seed);
   const double gap0 = nominal.friction.Fs - nominal.friction.Fc;
