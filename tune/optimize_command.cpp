@@ -442,10 +442,12 @@ void AddOptimizeCommand(CLI::App& app) {
   cmd->add_flag("--no-normalize", a->no_normalize, "Do not scale each ITAE to a 1 mm step");
   cmd->add_option("--max-saturation", a->max_saturation,
                   "Limit on the time the demand is clipped, per run [s] (default 0.1; 0 = off)")
-      ->type_name("S");
+      ->type_name("S")
+      ->check(NonNegativeFinite());
   cmd->add_option("--max-chattering", a->max_chattering,
                   "Limit on the total variation of u per second of run [V/s] (default 1000; 0 = off)")
-      ->type_name("V/s");
+      ->type_name("V/s")
+      ->check(NonNegativeFinite());
   cmd->add_flag("--no-envelope-constraint", a->no_envelope_constraint, "Do not constrain the PPC envelope");
   cmd->add_option("--require", a->require,
                   "Step-response requirements, each a constraint on every scenario, e.g. "
@@ -462,7 +464,8 @@ void AddOptimizeCommand(CLI::App& app) {
       ->type_name("N");
   cmd->add_option("--max-time", a->max_time,
                   "Wall-time budget of the run [s] (0 = none; breaks reproducibility)")
-      ->type_name("S");
+      ->type_name("S")
+      ->check(NonNegativeFinite());
   cmd->add_option("--global", a->global,
                   "Global algorithm: GN_MLSL_LDS (default; Sobol starts + LN_BOBYQA searches), GN_CRS2_LM, "
                   "GN_ISRES, GN_DIRECT_L, GN_ESCH, ... or none")
@@ -495,7 +498,8 @@ void AddOptimizeCommand(CLI::App& app) {
       ->type_name("N");
   cmd->add_flag("--no-resume", a->no_resume, "Ignore an existing checkpoint (it is overwritten)");
   cmd->add_option("--progress-interval", a->progress_interval, "Seconds between progress lines (default 2)")
-      ->type_name("S");
+      ->type_name("S")
+      ->check(NonNegativeFinite());
   cmd->add_flag("--quiet", a->quiet, "No progress on stderr (the results are still printed)");
   cmd->add_flag("--list-vars", a->list_vars,
                 "Print the controller's decision variables and bounds, and exit");

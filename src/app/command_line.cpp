@@ -1,5 +1,6 @@
 #include "pneutune/app/command_line.h"
 
+#include <cmath>
 #include <exception>
 #include <iostream>
 
@@ -14,8 +15,34 @@ int g_exit_code = 0;
 int ExitCode() { return g_exit_code; }
 void SetExitCode(int code) { g_exit_code = code; }
 
+namespace {
+void CheckCounts(CLI::App& app) {
+  const CLI::Validator whole(
+      [](std::string& s) -> std::string {
+        const bool digits = !s.empty() && s.find_first_not_of("0123456789") == std::string::npos;
+        return digits ? std::string() : "expected a whole number >= 0, got '" + s + "'";
+      },
+      "", "whole number");
+  for (CLI::Option* o : app.get_options()) {
+    if (o->get_type_name() == "N") o->check(whole);
+  }
+  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) CheckCounts(*sub);
+}
+}  // namespace
+
+CLI::Validator NonNegativeFinite() {
+  return CLI::Validator(
+      [](std::string& s) -> std::string {
+        double v = 0.0;
+        const bool ok = CLI::detail::lexical_cast(s, v) && std::isfinite(v) && v >= 0.0;
+        return ok ? std::string() : "expected a finite number >= 0, got '" + s + "'";
+      },
+      "", "finite number >= 0");
+}
+
 int RunCommandLine(CLI::App& app, int argc, char** argv, const std::string& program) {
   RemoveTemporariesOnSignal();  // Ctrl-C during a write leaves no "<out>.tmp.*" behind
+  CheckCounts(app);
   const auto commands = [&app] {
     std::string list;
     for (const CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; }))

@@ -251,9 +251,13 @@ LogUnits LogUnits::Parse(const std::string& spec) {
     const std::string& unit = kv.value;
     if (std::find(seen.begin(), seen.end(), col) != seen.end()) fail("'" + col + "' is given twice");
     seen.push_back(col);
+    // "μ" (U+03BC, Greek mu, what most keyboards give) and "µ" (U+00B5, the micro sign of the
+    // table) look the same: both are accepted.
+    std::string micro = unit;
+    if (micro.rfind("\xce\xbc", 0) == 0) micro.replace(0, 2, "\xc2\xb5");
     const auto pick = [&](const auto& table, std::string& name, double& scale) {
       for (const auto& d : table) {
-        if (unit == d.name) {
+        if (micro == d.name) {
           name = d.name;
           scale = d.scale;
           return;

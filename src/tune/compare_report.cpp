@@ -22,6 +22,27 @@ extern char** environ;
 namespace pneutune::tune {
 namespace {
 
+// A table cell: '|' would end the cell and a line break the row.
+std::string MarkdownCell(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    if (c == '|')
+      out += "\\|";
+    else if (c == '\n' || c == '\r')
+      out += ' ';
+    else
+      out += c;
+  }
+  return out;
+}
+
+// A CSV text field, quoted, its quotes doubled.
+std::string CsvText(const std::string& s) {
+  std::string q = "\"";
+  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+
 std::string Fixed(double x, int digits) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.*f", digits, x);
@@ -136,7 +157,7 @@ std::string ComparisonMarkdown(const std::vector<CompareRun>& runs, const Experi
   const double duration = exp.duration > 0 ? exp.duration : 1.0;
   for (const auto& r : runs) {
     const Metrics& m = r.result.metrics;
-    os << "| " << r.label << " | " << r.spec.name() << " | " << Fixed(m.settling_time_s, 3)
+    os << "| " << MarkdownCell(r.label) << " | " << r.spec.name() << " | " << Fixed(m.settling_time_s, 3)
        << (m.settled ? "" : " (not settled)") << " | " << General(m.steady_state_error_m * 1e6, 3) << " | "
        << General(m.mae_m * 1e6, 3) << " | " << General(m.itae_m_s2, 4) << " | "
        << General(m.itae_sample_sum_mm_s, 4) << " | " << Fixed(m.max_abs_u_V, 2) << " | "
@@ -167,14 +188,9 @@ void WriteComparisonCsv(const std::string& path, const std::vector<CompareRun>& 
         "m_s2,"
         "itae_sample_sum_mm_s,max_abs_u_V,time_in_saturation_s,chattering_V,overshoot_m,max_abs_e_m,"
         "envelope_violated,envelope_min_margin_m,diverged\n";
-  auto text = [](const std::string& s) {
-    std::string q = "\"";
-    for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
-    return q + "\"";
-  };
   for (const auto& r : runs) {
     const Metrics& m = r.result.metrics;
-    os << text(r.label) << "," << r.spec.name() << "," << text(r.gains_path) << ","
+    os << CsvText(r.label) << "," << r.spec.name() << "," << CsvText(r.gains_path) << ","
        << FormatDouble(m.settling_time_s) << "," << (m.settled ? 1 : 0) << ","
        << FormatDouble(m.settling_band_m) << "," << FormatDouble(m.steady_state_error_m) << ","
        << FormatDouble(m.mae_m) << "," << FormatDouble(m.itae_m_s2) << ","
@@ -251,7 +267,7 @@ std::string RobustnessMarkdown(const std::vector<RobustnessRow>& rows, const std
   os << "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const auto& r : rows) {
     const bool ppc = r.controller == "ppc-smc";
-    os << "| " << r.label << " | " << r.controller << " | "
+    os << "| " << MarkdownCell(r.label) << " | " << r.controller << " | "
        << (ppc ? std::to_string(r.envelope_held) + "/" + std::to_string(r.plants) : std::string("-")) << " | "
        << r.diverged << " | " << r.settled << "/" << r.plants << " | " << General(r.itae_median, 4) << " | "
        << General(r.itae_max, 4) << " | " << General(r.sse_median * 1e6, 3) << " / "
@@ -269,7 +285,7 @@ void WriteRobustnessCsv(const std::string& path, const std::vector<RobustnessRow
         "sse_max_m,"
         "settling_median_s,settling_max_s,max_abs_u_V,chattering_max_V_per_s,envelope_min_margin_m\n";
   for (const auto& r : rows) {
-    os << "\"" << r.label << "\"," << r.controller << "," << r.plants << "," << r.envelope_held << ","
+    os << CsvText(r.label) << "," << r.controller << "," << r.plants << "," << r.envelope_held << ","
        << r.diverged << "," << r.settled << "," << FormatDouble(r.itae_median) << ","
        << FormatDouble(r.itae_max) << "," << FormatDouble(r.sse_median) << "," << FormatDouble(r.sse_max)
        << "," << FormatDouble(r.settling_median) << "," << FormatDouble(r.settling_max) << ","
@@ -412,7 +428,7 @@ std::string RequirementsMarkdown(const std::vector<CompareRun>& runs, const Requ
   for (const CompareRun& r : runs) {
     const std::vector<RequirementVerdict> verdicts = JudgeRequirements(req, {r.result.metrics}, {exp.step});
     bool all = true;
-    os << "| " << r.label << " |";
+    os << "| " << MarkdownCell(r.label) << " |";
     for (const RequirementVerdict& v : verdicts) {
       os << " " << (v.held() ? "held" : "MISSED") << " (" << v.WorstText() << ") |";
       all = all && v.held();

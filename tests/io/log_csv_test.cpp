@@ -369,6 +369,9 @@ TEST_F(LogCsv, UnitsConvertToSi) {
   EXPECT_EQ(log.format.units.Spec(), "t=ms,u=mV,y=mm,r=mm,p=Pa");
   EXPECT_DOUBLE_EQ(LogUnits::Parse("t=us").t_scale, 1e-6);
   EXPECT_DOUBLE_EQ(LogUnits::Parse("t=µs, y=µm").y_scale, 1e-6);
+  // Greek mu (U+03BC) for the micro sign (U+00B5): they look the same.
+  EXPECT_DOUBLE_EQ(LogUnits::Parse("t=\u03bcs, y=\u03bcm").y_scale, 1e-6);
+  EXPECT_DOUBLE_EQ(LogUnits::Parse("t=\u03bcs").t_scale, 1e-6);
   EXPECT_DOUBLE_EQ(LogUnits::Parse("p=bar").p_scale, 1e5);
   EXPECT_DOUBLE_EQ(LogUnits::Parse("y=mm,r=m").r_scale, 1.0);
   EXPECT_TRUE(LogUnits::Parse("").IsSi());

@@ -60,6 +60,21 @@ TEST(CompareReportTest, RowsMatchIndividualRunsAndTablesCarryTheColumns) {
   EXPECT_NE(text.find("itae_m_s2"), std::string::npos);
 }
 
+// A label is the user's text: a '|' must not split the Markdown row, a '"' not the CSV field.
+TEST(CompareReportTest, LabelsWithTableAndQuoteCharactersStayInTheirCell) {
+  const PlantParams<double> plant;
+  const Experiment x = Short();
+  std::vector<CompareEntry> entries = Entries();
+  entries.resize(1);
+  entries[0].label = "fast | \"tuned\"";
+  const auto runs = RunComparison(plant, plant, entries, x, false, 1);
+  const std::string md = ComparisonMarkdown(runs, x, "t");
+  EXPECT_NE(md.find("| fast \\| \"tuned\" | "), std::string::npos) << md;
+  const std::string csv = Scratch() + "/labels.csv";
+  WriteComparisonCsv(csv, runs);
+  EXPECT_NE(ReadFile(csv).find("\n\"fast | \"\"tuned\"\"\","), std::string::npos) << ReadFile(csv);
+}
+
 TEST(CompareReportTest, RobustnessCountsEnvelopeAndSpread) {
   const PlantParams<double> plant;
   VariationOptions v = ParseVariation("box:20x6");
