@@ -2,6 +2,8 @@
 
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <string_view>
+#include <utility>
 
 #include "pneutune/io/error.h"
 #include "pneutune/io/experiment_json.h"
@@ -60,7 +62,36 @@ Experiment BuildExperiment(const ExperimentFlags& a) {
   if (!a.reference.empty()) j["reference"] = a.reference;
   if (!a.trajectory.empty()) j["trajectory_csv"] = a.trajectory;
   if (!a.metrics_signal.empty()) j["metrics_signal"] = a.metrics_signal;
-  return ExperimentFromJson(j, "command line (experiment flags)", "", x);
+  // The reader names its keys; a value that came from a flag is reported by the flag.
+  static constexpr std::pair<std::string_view, std::string_view> kFlagOfKey[] = {
+      {"dt_s", "--dt"},
+      {"duration_s", "--duration"},
+      {"step_m", "--step"},
+      {"step_time_s", "--step-time"},
+      {"rise_time_s", "--rise-time"},
+      {"lvdt_noise_rms_m", "--noise"},
+      {"lvdt_quantization_m", "--quantization"},
+      {"valve_noise_rms_V", "--valve-noise"},
+      {"seed", "--seed"},
+      {"settling_band_m", "--settling-band-m"},
+      {"settling_band", "--settling-band"},
+      {"steady_window_s", "--steady-window"},
+      {"reference", "--reference"},
+      {"trajectory_csv", "--trajectory"},
+      {"metrics_signal", "--metrics-signal"}};
+  const std::string source = "command line (experiment flags)";
+  try {
+    return ExperimentFromJson(j, source, "", x);
+  } catch (const InputError& e) {
+    const std::string_view what = e.what();
+    for (const auto& [key, flag] : kFlagOfKey) {
+      const std::string prefix = source + ": " + std::string(key) + ":";
+      if (what.substr(0, prefix.size()) == prefix && j.contains(std::string(key))) {
+        throw InputError(std::string(flag) + std::string(what.substr(prefix.size() - 1)));
+      }
+    }
+    throw;
+  }
 }
 
 std::vector<std::string> ExperimentInputs(const ExperimentFlags& f) {

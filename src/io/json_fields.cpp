@@ -166,7 +166,9 @@ double JsonObjectReader::Number(const std::string& key) {
   const auto& v = j_.at(key);
   if (!v.is_number()) Fail(key, "a number", TypeName(v));
   const double x = v.get<double>();
-  if (!std::isfinite(x)) Fail(key, "a finite number", v.dump());
+  // (only values set in code can be non-finite: a parsed file cannot hold nan, and dump() writes
+  // it as null)
+  if (!std::isfinite(x)) Fail(key, "a finite number", std::isnan(x) ? "nan" : (x > 0 ? "inf" : "-inf"));
   return x;
 }
 

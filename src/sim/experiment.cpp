@@ -17,7 +17,10 @@ ExperimentProblem CheckExperiment(const Experiment& x) {
   if (!(std::isfinite(x.dt) && x.dt > 0.0)) return bad("dt_s", "a number > 0", x.dt);
   if (!(std::isfinite(x.duration) && x.duration >= x.dt))
     return bad("duration_s", "a number >= dt_s", x.duration);
-  if (!(x.duration / x.dt <= 1e9)) return bad("duration_s", "at most 1e9 samples (duration/dt)", x.duration);
+  if (!(x.duration / x.dt <= 1e9)) {
+    // (reports the sample count: the duration alone does not show what is wrong)
+    return bad("duration_s", "duration_s/dt_s (the number of samples) at most 1e9", x.duration / x.dt);
+  }
   if (!(std::isfinite(x.step_time) && x.step_time >= 0.0 && x.step_time < x.duration)) {
     return bad("step_time_s", "a number in [0, duration_s)", x.step_time);
   }

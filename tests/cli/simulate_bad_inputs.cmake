@@ -48,5 +48,6 @@ expect_error(missing-K "${bad}" "" "gains.K: expected a number (required key mis
 string(REPLACE "\"K\": 20.0" "\"K\": 20.0, \"Kz\": 1" bad "${good}")
 expect_error(unknown-key "${bad}" "" "gains.Kz: unknown key")
 expect_error(not-json "{\"controller\": " "" "not-json.json:1:")
-expect_error(bad-step "${good}" "--dt;0" "dt_s: expected a number > 0, got 0")
-expect_error(bad-seed "${good}" "--settling-band;2" "settling_band: expected a fraction in (0, 1), got 2")
+expect_error(bad-step "${good}" "--dt;0" "--dt: expected a number > 0, got 0")
+expect_error(bad-seed "${good}" "--settling-band;2" "--settling-band: expected a fraction in (0, 1), got 2")
+expect_error(noise-nan "${good}" "--noise;nan" "--noise: expected a finite number, got nan")
