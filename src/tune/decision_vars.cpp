@@ -120,6 +120,9 @@ DecisionSpace DecisionSpace::Make(const std::string& controller, const GainMap& 
     }
   }
   for (const auto& f : options.free) {
+    if (std::find(options.fixed.begin(), options.fixed.end(), f) != options.fixed.end()) {
+      throw InputError("decision.free " + f + ": also fixed; a variable is either free or fixed");
+    }
     if (find(table.optional, f) == table.optional.end() &&
         find(table.default_free, f) == table.default_free.end()) {
       throw InputError("decision.free " + f + ": expected one of the optional variables of " + controller +

@@ -138,8 +138,14 @@ std::vector<double> ParseSteps(const std::string& text) {
                        "': expected |step| <= 1 m, got " + FormatDouble(v) +
                        " m (use the mm suffix for millimetres)");
     }
-    steps.push_back(v);
-    if (both) steps.push_back(-v);
+    for (const double w : both ? std::vector<double>{v, -v} : std::vector<double>{v}) {
+      // A step given twice would count twice in the summed cost: a weight nobody asked for.
+      if (std::find(steps.begin(), steps.end(), w) != steps.end()) {
+        throw InputError("scenarios.steps '" + text + "': item '" + original + "': the step " +
+                         FormatDouble(w) + " m is given twice");
+      }
+      steps.push_back(w);
+    }
   }
   return steps;
 }
