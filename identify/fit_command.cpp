@@ -209,9 +209,9 @@ void AddFitCommand(CLI::App& app) {
       "(100·(1 − ‖y − ŷ‖/‖y − mean y‖), ŷ the free-run replay from the fitted initial state). "
       "Progress (cost, gradient norm, time per iteration) goes to stderr.\n"
       "Exit codes: 0 fitted, verdict ok (converged, every log explained to its noise floor, no parameter "
-      "at a bound); 3 fitted and written, but NOT TRUSTED (the report's 'problem:' lines say why, 'try:' "
-      "what to do); 2 bad input (files, flags, unusable logs); 4 the fit ran but does not follow a log "
-      "(nothing written).\n"
+      "at a bound, at least one determined); 3 fitted and written, but NOT TRUSTED (the report's "
+      "'problem:' lines say why, 'try:' what to do); 2 bad input (files, flags, unusable logs); 4 the fit "
+      "ran but does not follow a log (nothing written).\n"
       "Example: pneutune-identify fit --plant data/plants/paper-table2.json --log a.csv --log b.csv "
       "--out fit.json");
   cmd->add_option("--plant", a->plant, "Initial plant file (JSON, SI units); its values start the fit")

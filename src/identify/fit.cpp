@@ -120,6 +120,7 @@ FitResult Fit(const std::vector<LogData>& logs, const PlantParams<double>& init,
   ValidatePlant(init, "initial plant");
   if (logs.empty()) throw InputError("fit: no logs given (--log)");
   for (std::size_t i = 0; i < logs.size(); ++i) CheckLog(logs[i], i, options);
+  CheckDecimation(logs, options);
 
   FitResult result;
   result.options = options;

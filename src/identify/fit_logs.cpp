@@ -68,6 +68,35 @@ void CheckLog(const LogData& log, std::size_t i, const FitOptions& opt) {
   }
 }
 
+void CheckDecimation(const std::vector<LogData>& logs, const FitOptions& opt) {
+  // The y residuals MakeSegmentData takes: every sample k with k % decimation == 0, and the last.
+  // The inverse model takes fewer (it drops filter edges, and its own spacing may be wider), and
+  // checks its count itself; this bound already refuses a --decimate that leaves nearly nothing.
+  const std::size_t dec = static_cast<std::size_t>(opt.decimation);
+  std::size_t residuals = 0;
+  std::string per_log;
+  for (std::size_t i = 0; i < logs.size(); ++i) {
+    const std::size_t last = logs[i].size() - 1;
+    const std::size_t r = last / dec + 1 + (last % dec != 0 ? 1 : 0);
+    residuals += r;
+    per_log += (per_log.empty() ? "" : ", ") + LogName(logs[i], i) + " (" + std::to_string(logs[i].size()) +
+               " samples: " + std::to_string(r) + ")";
+  }
+  // The residuals must outnumber what they determine, the free parameters and each log's initial
+  // state (at most y0, v0, p0; later segment starts come with as many continuity residuals), so
+  // that at least one degree of freedom is left for the residual variance behind every standard
+  // error. With none, the fit interpolates: cost 0, σ̂ = 0, and nothing determined.
+  const std::size_t unknowns = opt.CanonicalFree().size() +
+                               static_cast<std::size_t>(StartBlockSize(SegmentStart::kMoving)) * logs.size();
+  if (residuals > unknowns) return;
+  throw InputError("--decimate " + std::to_string(opt.decimation) + ": leaves " + std::to_string(residuals) +
+                   " y residual(s) in " + per_log + ", not more than the " + std::to_string(unknowns) +
+                   " unknowns they must determine (" + std::to_string(opt.CanonicalFree().size()) +
+                   " free parameters + up to " + std::to_string(StartBlockSize(SegmentStart::kMoving)) +
+                   " initial-state values per log); a fit needs more residuals than unknowns: a smaller "
+                   "--decimate, or longer logs");
+}
+
 std::vector<std::size_t> CanonicalOrder(const std::vector<LogData>& logs) {
   std::vector<std::uint64_t> key(logs.size());
   for (std::size_t i = 0; i < logs.size(); ++i) key[i] = Fingerprint(logs[i]);

@@ -9,12 +9,16 @@
 //   is the last stage, which frees the whole set (or the contest run that beat it); an earlier
 //   stage that stopped at its limit only handed a point on, and is a warning;
 // - no free parameter at a bound (the optimum lies outside the bounds, or the bound is what
-//   holds the parameter: in both cases its interval is meaningless).
-// Anything else the report shows (parameters these logs cannot determine, a pole-swap tie) is
-// stated next to the verdict but does not by itself withhold it.
+//   holds the parameter: in both cases its interval is meaningless);
+// - at least one free parameter determined. With none, the logs single out no estimate: every
+//   point along the undetermined directions fits as well, and a misfit at the floor says
+//   nothing (a fit with as many unknowns as residuals has cost 0).
+// Anything else the report shows (some parameters these logs cannot determine, a pole-swap tie)
+// is stated next to the verdict but does not by itself withhold it.
 
 #include <cmath>
 #include <sstream>
+#include <string>
 
 #include "pneutune/identify/fit.h"
 
@@ -67,11 +71,18 @@ void JudgeFit(FitResult& r) {
     not_converged = true;
     r.problems.push_back("the solve that produced the estimate did not converge: " + r.termination);
   }
+  bool any_determined = false;
   for (const auto& e : r.estimates) {
     if (!e.at_bound.empty()) {
       at_bound = true;
       r.problems.push_back(e.key + " ended at its " + e.at_bound + " bound");
     }
+    any_determined = any_determined || e.determined;
+  }
+  const bool none_determined = !r.estimates.empty() && !any_determined;
+  if (none_determined) {
+    r.problems.push_back("none of the " + std::to_string(r.estimates.size()) +
+                         " free parameters is determined by these logs (all NOT DETERMINED)");
   }
 
   if (!r.ok) {
@@ -95,6 +106,9 @@ void JudgeFit(FitResult& r) {
     r.advice.push_back("raise --max-iterations, or start from a plant file closer to the stage");
   if (at_bound)
     r.advice.push_back("widen the bound (--bound KEY=LO:HI) or check the starting plant and the units");
+  if (none_determined)
+    r.advice.push_back(
+        "fit fewer parameters (--free), give more or richer logs, or use a smaller --decimate");
 
   // Intervals.
   if (above_floor && !inverse) {

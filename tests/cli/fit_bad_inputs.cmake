@@ -95,6 +95,10 @@ run_case(no-excitation 2 "no excitation" --plant "${plant}" --log "${WORK}/flat.
 run_case(too-short 2 "too short" --plant "${plant}" --log "${WORK}/short.csv" --out "${WORK}/too-short-out.json")
 run_case(missing-log 2 "missing.csv" --plant "${plant}" --log "${WORK}/missing.csv" --out "${WORK}/missing-log-out.json")
 run_case(overwrite-input 2 "" --plant "${plant}" --log "${WORK}/unrelated.csv" --out "${WORK}/unrelated.csv")
+# A decimation that leaves no more residuals than unknowns (the 2000-sample log keeps 2: its first and
+# last sample) is refused before the fit, which would otherwise interpolate them (cost 0, "ok").
+run_case(decimate-too-far 2 "--decimate 100000: leaves 2 y residual(s) in ${good}" --plant "${plant}" --log "${good}"
+         --decimate 100000 --out "${WORK}/decimate-too-far-out.json")
 run_case(cannot-follow 4 "does not follow" --plant "${plant}" --log "${WORK}/unrelated.csv" --free sigma2,K_air,u_bias
          --out "${WORK}/cannot-follow-out.json")
 if(NOT EXISTS "${WORK}/unrelated.csv")

@@ -208,6 +208,50 @@ TEST(FitDecimation, EveryTenthSampleGivesTheSameEstimate) {
   }
 }
 
+TEST(FitDecimation, FewerResidualsThanUnknownsIsRefused) {
+  // A 1.5 s log at 10 kHz (15001 samples) keeps 2 y residuals at --decimate 100000 (its first and
+  // last sample), and 6 at 3000: neither is more than 4 free parameters + 3 initial-state values,
+  // so the fit would interpolate them (cost 0) instead of estimating anything.
+  const PlantParams<double> truth = GoldenTruth();
+  LogData log = ShortProbingLog(truth, 7);
+  log.path = "probe.csv";
+  const std::vector<std::string> free = {"sigma2", "K_air", "T_air", "u_bias"};
+  for (const int k : {100000, 3000}) {
+    FitOptions o = Quick(free);
+    o.decimation = k;
+    const std::string e = ErrorOf([&] { Fit({log}, InitFrom(truth, free), o); });
+    EXPECT_NE(e.find("--decimate " + std::to_string(k) + ":"), std::string::npos) << e;
+    EXPECT_NE(e.find("probe.csv"), std::string::npos) << e;
+    EXPECT_NE(e.find("7 unknowns"), std::string::npos) << e;
+  }
+}
+
+TEST(FitVerdict, NothingDeterminedIsNeverOk) {
+  // A fit that converged and explains its log to the floor, but determines none of its
+  // parameters (what a decimation to a handful of residuals gave: cost 0, σ̂ = 0).
+  FitResult r;
+  r.ok = true;
+  r.termination = "CONVERGENCE: Gradient tolerance reached.";
+  r.logs.resize(1);
+  r.logs[0].floor_ratio = 1.0;
+  for (const char* key : {"sigma2", "Fc"}) {
+    ParameterEstimate e;
+    e.key = key;
+    e.determined = false;
+    e.note = "covariance not available";
+    r.estimates.push_back(e);
+  }
+  JudgeFit(r);
+  EXPECT_EQ(r.verdict, FitVerdict::kNotTrusted);
+  ASSERT_EQ(r.problems.size(), 1u);
+  EXPECT_NE(r.problems[0].find("none of the 2 free parameters is determined"), std::string::npos)
+      << r.problems[0];
+  // One determined parameter is enough: the others are reported, but do not withhold "ok".
+  r.estimates[0].determined = true;
+  JudgeFit(r);
+  EXPECT_EQ(r.verdict, FitVerdict::kOk);
+}
+
 TEST(FitValidation, HeldOutLogAndOutputSection) {
   const PlantParams<double> truth = GoldenTruth();
   const std::vector<std::string> free = {"sigma2", "K_air", "T_air", "Fc", "u_bias"};

@@ -152,7 +152,8 @@ struct ProfileSummary {
 };
 
 /// The tool's verdict on a fit that ran. kOk only if every stage converged, every log is
-/// explained to its noise floor (FitOptions::max_floor_ratio) and no parameter sits at a bound.
+/// explained to its noise floor (FitOptions::max_floor_ratio), no parameter sits at a bound and
+/// at least one parameter is determined.
 enum class FitVerdict {
   kOk,          ///< the result can be used as it is
   kNotTrusted,  ///< written, but `problems` says why it cannot be taken at face value
@@ -247,8 +248,9 @@ void JudgeFit(FitResult& r);
 const char* VerdictName(FitVerdict v);
 
 /// Fits the free parameters of `init` to the logs. Throws InputError for invalid options or
-/// unusable logs (too short, u constant, y never moving: the message names the log). A fit that
-/// runs but does not explain the data returns ok = false with the reason in `message`.
+/// unusable logs (too short, u constant, y never moving, too few samples left by the decimation:
+/// the message names the log). A fit that runs but does not explain the data returns ok = false
+/// with the reason in `message`.
 FitResult Fit(const std::vector<LogData>& logs, const PlantParams<double>& init, const FitOptions& options);
 
 /// Scores a held-out log under fixed parameters: the segment states (and the initial state) are

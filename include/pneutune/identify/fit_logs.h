@@ -18,6 +18,10 @@ std::string LogName(const LogData& log, std::size_t i);
 /// short, non-finite samples, time not increasing, u constant, or y never moving.
 void CheckLog(const LogData& log, std::size_t i, const FitOptions& opt);
 
+/// Throws InputError naming --decimate and the logs when the decimation leaves no more y
+/// residuals than the fit has unknowns (free parameters and initial states). After CheckLog.
+void CheckDecimation(const std::vector<LogData>& logs, const FitOptions& opt);
+
 /// Indices of `logs` sorted by contents (fingerprint, then length, then the caller's order for
 /// identical logs, which are interchangeable). A problem built over the logs in this order does
 /// the same floating-point operations whatever the order of the --log flags, and so gives the
