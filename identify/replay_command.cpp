@@ -6,9 +6,11 @@
 #include <cstdio>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "commands.h"
 #include "log_options.h"
+#include "pneutune/identify/fit.h"
 #include "pneutune/io/atomic_file.h"
 #include "pneutune/io/csv_writer.h"
 #include "pneutune/io/error.h"
@@ -29,11 +31,6 @@ struct ReplayArgs {
   bool quiet = false;
 };
 
-// Normalised RMS fit in percent: 100·(1 − ‖sim − meas‖/‖meas − mean(meas)‖); NaN if meas is constant.
-double FitPercent(double sum_sq_err, double sum_sq_dev) {
-  return sum_sq_dev > 0.0 ? 100.0 * (1.0 - std::sqrt(sum_sq_err / sum_sq_dev)) : std::nan("");
-}
-
 void RunReplay(const ReplayArgs& a) {
   if (!std::isfinite(a.max_step) || !(a.max_step > 0.0)) {
     throw InputError("--max-step: expected a number > 0 [s], got " + FormatDouble(a.max_step));
@@ -44,18 +41,6 @@ void RunReplay(const ReplayArgs& a) {
   const LogData log = ReadLogs({a.input}, a.log, plant_file.params).front();
   const std::size_t n = log.size();
 
-  double y_mean = 0.0;
-  for (const double y : log.y) y_mean += y;
-  y_mean /= static_cast<double>(n);
-  double dev_y = 0.0;
-  for (const double y : log.y) dev_y += (y - y_mean) * (y - y_mean);
-  double p_mean = 0.0, dev_p = 0.0;
-  if (!log.p.empty()) {
-    for (const double p : log.p) p_mean += p;
-    p_mean /= static_cast<double>(n);
-    for (const double p : log.p) dev_p += (p - p_mean) * (p - p_mean);
-  }
-
   const Plant<double> plant(plant_file.params);
   SimOptions options;
   options.max_step = a.max_step;
@@ -65,10 +50,19 @@ void RunReplay(const ReplayArgs& a) {
 
   CsvWriter csv(a.out, {"t", "u", "y", "v", "p", "z", "h"});
   double err_y = 0.0, err_p = 0.0, y_final = 0.0;
+  // The simulated y and p, for the fit % of fit's own definition (FitPercent: a logged signal
+  // constant to rounding has none).
+  std::vector<double> y_sim, p_sim;
+  y_sim.reserve(n);
+  if (!log.p.empty()) p_sim.reserve(n);
   const SimStatus status = sim.Replay(x0, log.t, log.u, [&](std::size_t k, const PlantState<double>& x) {
     csv.Row({log.t[k], log.u[k], x.y, x.v, x.p, x.z, x.h});
     err_y += (x.y - log.y[k]) * (x.y - log.y[k]);
-    if (!log.p.empty()) err_p += (x.p - log.p[k]) * (x.p - log.p[k]);
+    y_sim.push_back(x.y);
+    if (!log.p.empty()) {
+      err_p += (x.p - log.p[k]) * (x.p - log.p[k]);
+      p_sim.push_back(x.p);
+    }
     y_final = x.y;
   });
   if (!status.ok) {
@@ -89,7 +83,7 @@ void RunReplay(const ReplayArgs& a) {
                 log.comment_lines);
   }
   std::printf("replay: final y = %.6g m (log: %.6g m)\n", y_final, log.y.back());
-  const double fit = FitPercent(err_y, dev_y);
+  const double fit = FitPercent(log.y, y_sim);
   const double rms = std::sqrt(err_y / static_cast<double>(n));
   if (std::isnan(fit)) {
     std::printf("replay: y fit undefined (the logged y is constant), RMS error %.6g m\n", rms);
@@ -97,7 +91,7 @@ void RunReplay(const ReplayArgs& a) {
     std::printf("replay: y fit %.2f %%, RMS error %.6g m\n", fit, rms);
   }
   if (!log.p.empty()) {
-    const double fit_p = FitPercent(err_p, dev_p);
+    const double fit_p = FitPercent(log.p, p_sim);
     const double rms_p = std::sqrt(err_p / static_cast<double>(n));
     if (std::isnan(fit_p)) {
       std::printf("replay: p fit undefined (the logged p is constant), RMS error %.6g Pa\n", rms_p);

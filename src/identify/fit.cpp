@@ -104,14 +104,20 @@ std::vector<std::string> FitOptions::CanonicalFree() const {
 
 double FitPercent(const std::vector<double>& y, const std::vector<double>& y_hat) {
   if (y.empty() || y.size() != y_hat.size()) return kNaN;
-  const double mean = std::accumulate(y.begin(), y.end(), 0.0) / static_cast<double>(y.size());
-  double e = 0, d = 0;
+  const double n = static_cast<double>(y.size());
+  const double mean = std::accumulate(y.begin(), y.end(), 0.0) / n;
+  double e = 0, d = 0, sum_abs = 0;
   for (std::size_t k = 0; k < y.size(); ++k) {
     if (!std::isfinite(y_hat[k])) return kNaN;
     e += (y[k] - y_hat[k]) * (y[k] - y_hat[k]);
     d += (y[k] - mean) * (y[k] - mean);
+    sum_abs += std::abs(y[k]);
   }
-  return d > 0 ? 100.0 * (1.0 - std::sqrt(e / d)) : kNaN;
+  // The mean is a sum of n terms, which rounding puts off by up to (n − 1)·ε·Σ|y|: every y − mean
+  // of a constant y is then up to n·ε·mean|y| and d up to n·(n·ε·mean|y|)², not 0. A d within that
+  // is the rounding of a constant signal, and dividing by it gave fits of −2e15 %.
+  const double rounding = n * std::pow(n * std::numeric_limits<double>::epsilon() * (sum_abs / n), 2);
+  return d > rounding ? 100.0 * (1.0 - std::sqrt(e / d)) : kNaN;
 }
 
 FitResult Fit(const std::vector<LogData>& logs, const PlantParams<double>& init, const FitOptions& options) {

@@ -1,5 +1,6 @@
 # replay's options: --help text, --columns, CRLF/BOM logs, irregular sampling, --max-step,
-# --y0-from-log, --quiet. Bad values and refused outputs are in bad_inputs.cmake.
+# --y0-from-log, --quiet; a constant logged y. Bad values and refused outputs are in
+# bad_inputs.cmake.
 cmake_minimum_required(VERSION 3.22)
 foreach(var IDENTIFY SRC WORK)
   if(NOT DEFINED ${var})
@@ -116,3 +117,19 @@ file(GLOB temporaries "${WORK}/*.tmp.*")
 if(NOT sha STREQUAL ref_sha OR temporaries)
   message(FATAL_ERROR "re-running over an existing output: changed trace or temporaries ${temporaries}")
 endif()
+
+# ---- a constant logged y has no fit %: 0.001 m on every row sums to a mean a few ulp off, and the
+# rounding must not be taken for variation (it printed "y fit -2041433034176735.25 %")
+foreach(y0 0.001 0)
+  set(rows "t,u,y\n")
+  foreach(k RANGE 1999)
+    set(u 0)
+    if(k GREATER 200 AND k LESS 600)
+      set(u 0.3)
+    endif()
+    string(APPEND rows "${k}e-4,${u},${y0}\n")
+  endforeach()
+  file(WRITE "${WORK}/constant.csv" "${rows}")
+  run(constant --plant "${plant}" --input "${WORK}/constant.csv" --out "${WORK}/constant_sim.csv")
+  expect_contains("constant y = ${y0}" "${constant_out}" "y fit undefined (the logged y is constant)")
+endforeach()

@@ -308,5 +308,19 @@ TEST(FitPercent, Definition) {
   EXPECT_TRUE(std::isnan(FitPercent(y, bad)));
 }
 
+TEST(FitPercent, ConstantSignalHasNone) {
+  // 0.001 summed 2000 times is not 2 exactly: y − mean is a few ulp, not 0, and dividing by its
+  // square gave −1e15 %. A constant y, zero or not, has no fit %.
+  std::vector<double> y_hat(2000);
+  for (std::size_t k = 0; k < y_hat.size(); ++k) y_hat[k] = 1e-6 * static_cast<double>(k % 7);
+  EXPECT_TRUE(std::isnan(FitPercent(std::vector<double>(2000, 0.001), y_hat)));
+  EXPECT_TRUE(std::isnan(FitPercent(std::vector<double>(2000, 0.0), y_hat)));
+  EXPECT_TRUE(std::isnan(FitPercent(std::vector<double>(2000, -3.7), y_hat)));
+  // A real variation, however small against the offset (1 nm steps at 1 mm), still has one.
+  std::vector<double> y(2000, 0.001);
+  for (std::size_t k = 1000; k < y.size(); ++k) y[k] += 1e-9;
+  EXPECT_DOUBLE_EQ(FitPercent(y, y), 100.0);
+}
+
 }  // namespace
 }  // namespace pneutune

@@ -257,7 +257,8 @@ FitResult Fit(const std::vector<LogData>& logs, const PlantParams<double>& init,
 /// fitted, the parameters are not. Throws InputError for an unusable log.
 LogFitStats ScoreLog(const LogData& log, const PlantParams<double>& params, const FitOptions& options);
 
-/// NRMSE fit [%]: 100·(1 − ‖y − ŷ‖/‖y − mean(y)‖). NaN if ŷ has a non-finite entry.
+/// NRMSE fit [%]: 100·(1 − ‖y − ŷ‖/‖y − mean(y)‖). NaN if ŷ has a non-finite entry, or if y is
+/// constant: its deviation from its mean no larger than the rounding of the mean.
 double FitPercent(const std::vector<double>& y, const std::vector<double>& y_hat);
 
 /// The printed report (parameters, intervals, correlation, bounds, identifiability, logs).
