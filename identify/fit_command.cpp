@@ -63,6 +63,33 @@ RobustLoss ParseLoss(const std::string& s) {
   throw InputError("--loss: expected none, huber or cauchy, got '" + s + "'");
 }
 
+/// A log as the command line named it, with its SHA-256 (the provenance the fit records).
+struct NamedLog {
+  std::string flag, path, sha256;
+};
+
+/// Throws InputError naming both arguments when two of the logs are one: the same file, or the
+/// same bytes under another name. A log fitted twice counts every residual twice, so the
+/// standard errors come out √2 too small; a held-out log that was also fitted scores the fit on
+/// its own data.
+void RefuseRepeatedLogs(const std::vector<NamedLog>& logs) {
+  for (std::size_t j = 1; j < logs.size(); ++j) {
+    for (std::size_t i = 0; i < j; ++i) {
+      const NamedLog &a = logs[i], &b = logs[j];
+      const bool same_file = SameFile(a.path, b.path);
+      if (!same_file && a.sha256 != b.sha256) continue;
+      const std::string why =
+          a.flag != b.flag ? "a held-out log must be one the fit has not seen"
+          : a.flag == "--log"
+              ? "a log fitted twice counts every residual twice (standard errors √2 too small)"
+              : "each held-out log is scored once";
+      throw InputError(b.flag + " " + b.path + ": " +
+                       (same_file ? "the same file as " : "the same content (SHA-256) as ") + a.flag + " " +
+                       a.path + "; " + why);
+    }
+  }
+}
+
 FitOptions MakeOptions(const FitArgs& a) {
   FitOptions o;
   if (!a.free.empty()) o.free = ParseFreeList(a.free);
@@ -129,6 +156,14 @@ void RunFit(const FitArgs& a) {
   inputs.insert(inputs.end(), a.validate.begin(), a.validate.end());
   if (!a.out.empty()) RefuseOverwrite(a.out, inputs);
   if (!a.report.empty()) RefuseOverwrite(a.report, inputs);
+  // Outputs at one path would replace each other: the report the plant file, or a plot folder
+  // take the name a file is to be written to.
+  if (!a.report.empty() && !a.out.empty() && SameFile(a.report, a.out))
+    throw InputError("--report: must differ from --out (" + a.out + ")");
+  if (!a.plot.empty() && !a.out.empty() && SameFile(a.plot, a.out))
+    throw InputError("--plot: must differ from --out (" + a.out + ")");
+  if (!a.plot.empty() && !a.report.empty() && SameFile(a.plot, a.report))
+    throw InputError("--plot: must differ from --report (" + a.report + ")");
   // Fail fast: every output is checked writable before the fit starts.
   CheckOutputFile("--out", a.out);
   CheckOutputFile("--report", a.report);
@@ -138,14 +173,19 @@ void RunFit(const FitArgs& a) {
   // Every log is read and checked (units, sample rate, span) before any fitting starts.
   std::vector<LogData> logs = ReadLogs(a.logs, a.log_format, plant.params);
   std::vector<LogData> held_out = ReadLogs(a.validate, a.log_format, plant.params);
+  std::vector<NamedLog> named;
+  for (const auto& p : a.logs) named.push_back({"--log", p, Sha256File(p)});
+  for (const auto& p : a.validate) named.push_back({"--validate", p, Sha256File(p)});
+  RefuseRepeatedLogs(named);
 
   FitResult r = TightenContinuity(logs, Fit(logs, plant.params, options), a.tighten);
   ProfileLikelihood(logs, r, profile);
-  for (auto& l : r.logs) l.sha256 = Sha256File(l.path);
+  // The fit reports its logs in the order given (or none, when it failed before scoring them).
+  for (std::size_t i = 0; i < r.logs.size(); ++i) r.logs[i].sha256 = named[i].sha256;
   if (r.ok) {
-    for (const auto& v : held_out) {
-      LogFitStats s = ScoreLog(v, r.params, options);
-      s.sha256 = Sha256File(v.path);
+    for (std::size_t i = 0; i < held_out.size(); ++i) {
+      LogFitStats s = ScoreLog(held_out[i], r.params, options);
+      s.sha256 = named[a.logs.size() + i].sha256;
       r.validation.push_back(std::move(s));
     }
   }

@@ -72,19 +72,21 @@ std::string ReadFile(const std::string& path) {
   return ss.str();
 }
 
-void RefuseOverwrite(const std::string& output, const std::vector<std::string>& inputs) {
+bool SameFile(const std::string& a, const std::string& b) {
   namespace fs = std::filesystem;
-  std::error_code ec;
-  const fs::path out = fs::weakly_canonical(fs::absolute(output, ec), ec);
-  struct stat so {};
-  const bool out_exists = ::stat(output.c_str(), &so) == 0;
+  std::error_code ea, eb;
+  const fs::path pa = fs::weakly_canonical(fs::absolute(a, ea), ea);
+  const fs::path pb = fs::weakly_canonical(fs::absolute(b, eb), eb);
+  if (!ea && !eb && pa == pb) return true;
+  struct stat sa {
+  }, sb{};
+  return ::stat(a.c_str(), &sa) == 0 && ::stat(b.c_str(), &sb) == 0 && sa.st_dev == sb.st_dev &&
+         sa.st_ino == sb.st_ino;
+}
+
+void RefuseOverwrite(const std::string& output, const std::vector<std::string>& inputs) {
   for (const auto& in : inputs) {
-    std::error_code ec2;
-    const fs::path p = fs::weakly_canonical(fs::absolute(in, ec2), ec2);
-    struct stat si {};
-    const bool same_inode =
-        out_exists && ::stat(in.c_str(), &si) == 0 && si.st_dev == so.st_dev && si.st_ino == so.st_ino;
-    if (same_inode || (!ec && !ec2 && p == out)) {
+    if (SameFile(output, in)) {
       throw InputError(output + ": output would overwrite the input " + in + "; choose another output file");
     }
   }

@@ -99,6 +99,21 @@ run_case(overwrite-input 2 "" --plant "${plant}" --log "${WORK}/unrelated.csv" -
 # last sample) is refused before the fit, which would otherwise interpolate them (cost 0, "ok").
 run_case(decimate-too-far 2 "--decimate 100000: leaves 2 y residual(s) in ${good}" --plant "${plant}" --log "${good}"
          --decimate 100000 --out "${WORK}/decimate-too-far-out.json")
+# Two outputs at one path: the report would replace the plant file, a plot folder take its name.
+run_case(report-is-out 2 "--report: must differ from --out" --plant "${plant}" --log "${good}"
+         --out "${WORK}/report-is-out-out.json" --report "${WORK}/report-is-out-out.json")
+run_case(plot-is-out 2 "--plot: must differ from --out" --plant "${plant}" --log "${good}"
+         --out "${WORK}/plot-is-out-out.json" --plot "${WORK}/plot-is-out-out.json")
+# A log given twice (by any spelling, or a copy) would count its residuals twice.
+run_case(log-twice 2 "--log ${good}: the same file as --log ${good}" --plant "${plant}" --log "${good}" --log "${good}"
+         --out "${WORK}/log-twice-out.json")
+run_case(log-twice-spelt 2 "the same file as --log ${good}" --plant "${plant}" --log "${good}"
+         --log "${SRC}/tests/data/../data/replay_step_10khz.csv" --out "${WORK}/log-twice-spelt-out.json")
+file(COPY_FILE "${good}" "${WORK}/copy.csv")
+run_case(log-copy 2 "--log ${WORK}/copy.csv: the same content (SHA-256) as --log ${good}" --plant "${plant}"
+         --log "${good}" --log "${WORK}/copy.csv" --out "${WORK}/log-copy-out.json")
+run_case(validate-is-log 2 "--validate ${good}: the same file as --log ${good}" --plant "${plant}" --log "${good}"
+         --validate "${good}" --out "${WORK}/validate-is-log-out.json")
 run_case(cannot-follow 4 "does not follow" --plant "${plant}" --log "${WORK}/unrelated.csv" --free sigma2,K_air,u_bias
          --out "${WORK}/cannot-follow-out.json")
 if(NOT EXISTS "${WORK}/unrelated.csv")

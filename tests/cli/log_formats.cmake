@@ -46,9 +46,15 @@ if(at EQUAL -1 OR si_fit STREQUAL "")
 endif()
 
 # ---- fit: the format is in the fit section's per-log provenance
-# (the flags apply to every log of the command, --validate ones too)
-run(fit fit --plant "${plant}" --log "${dsp}" ${dsp_flags} --validate "${dsp}" --free K_air,sigma2
-    --out "${WORK}/fit.json" --quiet)
+# (the flags apply to every log of the command, --validate ones too). The held-out log is the
+# DSP log's first 150 ms: a fitted log is refused as a held-out one.
+file(READ "${dsp}" dsp_text)
+string(FIND "${dsp_text}" "\n150.0;" cut)
+math(EXPR cut "${cut} + 1")
+string(SUBSTRING "${dsp_text}" 0 ${cut} held_out_text)
+file(WRITE "${WORK}/dsp-held-out.csv" "${held_out_text}")
+run(fit fit --plant "${plant}" --log "${dsp}" ${dsp_flags} --validate "${WORK}/dsp-held-out.csv"
+    --free K_air,sigma2 --out "${WORK}/fit.json" --quiet)
 if(NOT EXISTS "${WORK}/fit.json")
   message(FATAL_ERROR "fit wrote no fit.json (exit ${fit_rc}):\n${fit_out}")
 endif()

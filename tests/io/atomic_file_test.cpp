@@ -66,6 +66,19 @@ TEST_F(AtomicFileTest, UnwritableTargetNamesThePath) {
   }
 }
 
+TEST_F(AtomicFileTest, SameFile) {
+  const std::string log = Path("log.csv");
+  WriteFileAtomic(log, "t,u,y\n");
+  EXPECT_TRUE(SameFile(log, log));
+  EXPECT_TRUE(SameFile(log, (dir_ / "." / "log.csv").string()));  // another spelling
+  fs::create_hard_link(log, Path("hard.csv"));
+  EXPECT_TRUE(SameFile(log, Path("hard.csv")));  // same inode
+  WriteFileAtomic(Path("copy.csv"), "t,u,y\n");
+  EXPECT_FALSE(SameFile(log, Path("copy.csv")));  // same content, another file
+  EXPECT_TRUE(SameFile(Path("new.json"), (dir_ / "sub" / ".." / "new.json").string()));  // neither exists
+  EXPECT_FALSE(SameFile(Path("new.json"), Path("other.json")));
+}
+
 TEST_F(AtomicFileTest, RefuseOverwrite) {
   const std::string log = Path("log.csv"), plant = Path("plant.json");
   WriteFileAtomic(log, "t,u,y\n");

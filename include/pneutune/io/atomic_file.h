@@ -34,8 +34,12 @@ void WriteFileAtomic(const std::string& path, const std::string& content);
 /// Reads a whole file. Throws InputError naming the file if it cannot be read.
 std::string ReadFile(const std::string& path);
 
-/// Throws InputError if `output` names the same file as any of `inputs` (same inode, or same
-/// path after normalisation): an output must never overwrite an input.
+/// Whether `a` and `b` name the same file: the same inode (both exist), or the same path after
+/// normalisation (absolute, ".", ".." and symlinks resolved), which also holds before either exists.
+bool SameFile(const std::string& a, const std::string& b);
+
+/// Throws InputError if `output` names the same file as any of `inputs` (SameFile): an output
+/// must never overwrite an input.
 void RefuseOverwrite(const std::string& output, const std::vector<std::string>& inputs);
 
 }  // namespace pneutune
