@@ -145,8 +145,14 @@ void RunFit(const FitArgs& a) {
   // covariance) are reported by the fit itself in plain words.
   FLAGS_minloglevel = google::GLOG_ERROR;
   const FitOptions options = MakeOptions(a);
-  if (a.tighten != 0.0 && !(a.tighten > 1.0)) {
-    throw InputError("--tighten: expected a factor > 1 (0 = off), got " + FormatDouble(a.tighten));
+  // Checked here, not by the refit: a weight it cannot use would otherwise surface after the whole
+  // first fit, as an error about continuity_weight.
+  if (a.tighten != 0.0 && !(a.tighten > 1.0 && std::isfinite(a.tighten))) {
+    throw InputError("--tighten: expected a finite factor > 1 (0 = off), got " + FormatDouble(a.tighten));
+  }
+  if (a.tighten != 0.0 && !std::isfinite(a.tighten * options.continuity_weight)) {
+    throw InputError("--tighten " + FormatDouble(a.tighten) + ": times --continuity-weight " +
+                     FormatDouble(options.continuity_weight) + " the continuity weight is not finite");
   }
   ProfileOptions profile;
   if (a.profile_given) profile.keys = ParseProfileKeys(a.profile, options.CanonicalFree());

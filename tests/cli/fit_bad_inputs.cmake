@@ -99,6 +99,10 @@ run_case(overwrite-input 2 "" --plant "${plant}" --log "${WORK}/unrelated.csv" -
 # last sample) is refused before the fit, which would otherwise interpolate them (cost 0, "ok").
 run_case(decimate-too-far 2 "--decimate 100000: leaves 2 y residual(s) in ${good}" --plant "${plant}" --log "${good}"
          --decimate 100000 --out "${WORK}/decimate-too-far-out.json")
+run_case(tighten-inf 2 "--tighten: expected a finite factor" --plant "${plant}" --log "${good}" --tighten inf
+         --out "${WORK}/tighten-inf-out.json")
+run_case(tighten-overflow 2 "--tighten 1e+308: times --continuity-weight 10" --plant "${plant}" --log "${good}"
+         --tighten 1e308 --continuity-weight 10 --out "${WORK}/tighten-overflow-out.json")
 # Two outputs at one path: the report would replace the plant file, a plot folder take its name.
 run_case(report-is-out 2 "--report: must differ from --out" --plant "${plant}" --log "${good}"
          --out "${WORK}/report-is-out-out.json" --report "${WORK}/report-is-out-out.json")
