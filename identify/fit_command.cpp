@@ -212,8 +212,12 @@ void RunFit(const FitArgs& a) {
   if (!a.report.empty()) writes.Write([&] { WriteFileAtomic(a.report, report); });
 
   if (!r.ok) {
-    std::fprintf(stderr, "pneutune-identify: fit failed: %s%s\n", r.message.c_str(),
-                 a.out.empty() ? "" : ("; " + a.out + " not written").c_str());
+    // The report (and the plots) of a failed fit are written all the same: they show why it
+    // failed. Only the fitted plant file, which would pass the estimate on, is withheld.
+    const bool report_written = !a.report.empty() && writes.failures().empty();
+    std::fprintf(stderr, "pneutune-identify: fit failed: %s%s%s\n", r.message.c_str(),
+                 a.out.empty() ? "" : ("; " + a.out + " not written").c_str(),
+                 report_written ? ("; the report, which says why, is in " + a.report).c_str() : "");
     SetExitCode(kFitFailedExit);
     writes.ThrowIfFailed();
     return;
@@ -257,7 +261,8 @@ void AddFitCommand(CLI::App& app) {
       "Exit codes: 0 fitted, verdict ok (converged, every log explained to its noise floor, no parameter "
       "at a bound, at least one determined); 3 fitted and written, but NOT TRUSTED (the report's "
       "'problem:' lines say why, 'try:' what to do); 2 bad input (files, flags, unusable logs); 4 the fit "
-      "ran but does not follow a log (nothing written).\n"
+      "ran but does not follow a log (--out is not written, an existing file left as it was; --report and "
+      "--plot are, to show why).\n"
       "Example: pneutune-identify fit --plant data/plants/paper-table2.json --log a.csv --log b.csv "
       "--out fit.json");
   cmd->add_option("--plant", a->plant, "Initial plant file (JSON, SI units); its values start the fit")

@@ -1,6 +1,6 @@
 # Bad inputs to `pneutune-identify fit`: each must end with a clear one-line message and a non-zero
 # exit code (2 = bad input, 4 = the fit ran but explains nothing), never a crash or "internal
-# error", and must not leave an output file behind. The logs are generated here.
+# error", and must not leave an output file (--out) behind. The logs are generated here.
 cmake_minimum_required(VERSION 3.22)
 foreach(var IDENTIFY SRC WORK)
   if(NOT DEFINED ${var})
@@ -47,6 +47,7 @@ function(run_case name want_rc want_msg)
     set(failures "${failures}\n${name}: exit ${rc}, expected ${want_rc}:\n${all}" PARENT_SCOPE)
     return()
   endif()
+  set(all_${name} "${all}" PARENT_SCOPE)
   string(FIND "${all}" "${want_msg}" at)
   if(at EQUAL -1)
     set(failures "${failures}\n${name}: message lacks \"${want_msg}\":\n${all}" PARENT_SCOPE)
@@ -118,8 +119,26 @@ run_case(log-copy 2 "--log ${WORK}/copy.csv: the same content (SHA-256) as --log
          --log "${good}" --log "${WORK}/copy.csv" --out "${WORK}/log-copy-out.json")
 run_case(validate-is-log 2 "--validate ${good}: the same file as --log ${good}" --plant "${plant}" --log "${good}"
          --validate "${good}" --out "${WORK}/validate-is-log-out.json")
+# Exit 4 withholds the plant file only: the report is written, and the message says where.
 run_case(cannot-follow 4 "does not follow" --plant "${plant}" --log "${WORK}/unrelated.csv" --free sigma2,K_air,u_bias
-         --out "${WORK}/cannot-follow-out.json")
+         --out "${WORK}/cannot-follow-out.json" --report "${WORK}/cannot-follow-report.txt")
+if(EXISTS "${WORK}/cannot-follow-report.txt")
+  file(READ "${WORK}/cannot-follow-report.txt" report)
+  if(NOT report MATCHES "^fit: FAILED")
+    set(failures "${failures}\ncannot-follow: the report does not start with the verdict:\n${report}")
+  endif()
+else()
+  set(failures "${failures}\ncannot-follow: the report (which says why the fit failed) was not written")
+endif()
+string(FIND "${all_cannot-follow}" "; the report, which says why, is in ${WORK}/cannot-follow-report.txt" at)
+if(at EQUAL -1)
+  set(failures "${failures}\ncannot-follow: the message does not say where the report is:\n${all_cannot-follow}")
+endif()
+execute_process(COMMAND "${IDENTIFY}" fit --help RESULT_VARIABLE rc OUTPUT_VARIABLE help ERROR_VARIABLE err)
+string(REGEX REPLACE "[ \n]+" " " help "${help}")  # the footer is wrapped
+if(NOT help MATCHES "4 the fit ran but does not follow a log \\(--out is not written[^)]*--report and --plot are")
+  set(failures "${failures}\nfit --help: exit 4 does not say that --report and --plot are still written:\n${help}")
+endif()
 if(NOT EXISTS "${WORK}/unrelated.csv")
   set(failures "${failures}\noverwrite-input: the input log was destroyed")
 endif()

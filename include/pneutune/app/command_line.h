@@ -5,7 +5,8 @@
 //   1  the run itself failed (a simulation diverged, an internal error);
 //   2  bad input: a usage error (unknown command or flag, missing or malformed value: the message
 //      names the flag) or a bad file (InputError: the message names the file and where);
-//   3  identify fit: written, but the verdict is NOT TRUSTED; 4 identify fit: nothing written;
+//   3  identify fit: written, but the verdict is NOT TRUSTED; 4 identify fit: the plant file not
+//      written (the report and plots are, to show why);
 //   130/143 interrupted. Commands set the codes other than 0 and 2 with SetExitCode.
 
 #include <CLI/CLI.hpp>
