@@ -1,6 +1,6 @@
 # Bad inputs to `pneutune-identify fit`: each must end with a clear one-line message and a non-zero
 # exit code (2 = bad input, 4 = the fit ran but explains nothing), never a crash or "internal
-# error", and must not leave an output file behind. The logs are generated here.
+# error", and must not leave an output file (--out) behind. The logs are generated here.
 cmake_minimum_required(VERSION 3.22)
 foreach(var IDENTIFY SRC WORK)
   if(NOT DEFINED ${var})
@@ -47,6 +47,7 @@ function(run_case name want_rc want_msg)
     set(failures "${failures}\n${name}: exit ${rc}, expected ${want_rc}:\n${all}" PARENT_SCOPE)
     return()
   endif()
+  set(all_${name} "${all}" PARENT_SCOPE)
   string(FIND "${all}" "${want_msg}" at)
   if(at EQUAL -1)
     set(failures "${failures}\n${name}: message lacks \"${want_msg}\":\n${all}" PARENT_SCOPE)
@@ -95,8 +96,49 @@ run_case(no-excitation 2 "no excitation" --plant "${plant}" --log "${WORK}/flat.
 run_case(too-short 2 "too short" --plant "${plant}" --log "${WORK}/short.csv" --out "${WORK}/too-short-out.json")
 run_case(missing-log 2 "missing.csv" --plant "${plant}" --log "${WORK}/missing.csv" --out "${WORK}/missing-log-out.json")
 run_case(overwrite-input 2 "" --plant "${plant}" --log "${WORK}/unrelated.csv" --out "${WORK}/unrelated.csv")
+# A decimation that leaves no more residuals than unknowns (the 2000-sample log keeps 2: its first and
+# last sample) is refused before the fit, which would otherwise interpolate them (cost 0, "ok").
+run_case(decimate-too-far 2 "--decimate 100000: leaves 2 y residual(s) in ${good}" --plant "${plant}" --log "${good}"
+         --decimate 100000 --out "${WORK}/decimate-too-far-out.json")
+run_case(tighten-inf 2 "--tighten: expected a finite factor" --plant "${plant}" --log "${good}" --tighten inf
+         --out "${WORK}/tighten-inf-out.json")
+run_case(tighten-overflow 2 "--tighten 1e+308: times --continuity-weight 10" --plant "${plant}" --log "${good}"
+         --tighten 1e308 --continuity-weight 10 --out "${WORK}/tighten-overflow-out.json")
+# Two outputs at one path: the report would replace the plant file, a plot folder take its name.
+run_case(report-is-out 2 "--report: must differ from --out" --plant "${plant}" --log "${good}"
+         --out "${WORK}/report-is-out-out.json" --report "${WORK}/report-is-out-out.json")
+run_case(plot-is-out 2 "--plot: must differ from --out" --plant "${plant}" --log "${good}"
+         --out "${WORK}/plot-is-out-out.json" --plot "${WORK}/plot-is-out-out.json")
+# A log given twice (by any spelling, or a copy) would count its residuals twice.
+run_case(log-twice 2 "--log ${good}: the same file as --log ${good}" --plant "${plant}" --log "${good}" --log "${good}"
+         --out "${WORK}/log-twice-out.json")
+run_case(log-twice-spelt 2 "the same file as --log ${good}" --plant "${plant}" --log "${good}"
+         --log "${SRC}/tests/data/../data/replay_step_10khz.csv" --out "${WORK}/log-twice-spelt-out.json")
+file(COPY_FILE "${good}" "${WORK}/copy.csv")
+run_case(log-copy 2 "--log ${WORK}/copy.csv: the same content (SHA-256) as --log ${good}" --plant "${plant}"
+         --log "${good}" --log "${WORK}/copy.csv" --out "${WORK}/log-copy-out.json")
+run_case(validate-is-log 2 "--validate ${good}: the same file as --log ${good}" --plant "${plant}" --log "${good}"
+         --validate "${good}" --out "${WORK}/validate-is-log-out.json")
+# Exit 4 withholds the plant file only: the report is written, and the message says where.
 run_case(cannot-follow 4 "does not follow" --plant "${plant}" --log "${WORK}/unrelated.csv" --free sigma2,K_air,u_bias
-         --out "${WORK}/cannot-follow-out.json")
+         --out "${WORK}/cannot-follow-out.json" --report "${WORK}/cannot-follow-report.txt")
+if(EXISTS "${WORK}/cannot-follow-report.txt")
+  file(READ "${WORK}/cannot-follow-report.txt" report)
+  if(NOT report MATCHES "^fit: FAILED")
+    set(failures "${failures}\ncannot-follow: the report does not start with the verdict:\n${report}")
+  endif()
+else()
+  set(failures "${failures}\ncannot-follow: the report (which says why the fit failed) was not written")
+endif()
+string(FIND "${all_cannot-follow}" "; the report, which says why, is in ${WORK}/cannot-follow-report.txt" at)
+if(at EQUAL -1)
+  set(failures "${failures}\ncannot-follow: the message does not say where the report is:\n${all_cannot-follow}")
+endif()
+execute_process(COMMAND "${IDENTIFY}" fit --help RESULT_VARIABLE rc OUTPUT_VARIABLE help ERROR_VARIABLE err)
+string(REGEX REPLACE "[ \n]+" " " help "${help}")  # the footer is wrapped
+if(NOT help MATCHES "4 the fit ran but does not follow a log \\(--out is not written[^)]*--report and --plot are")
+  set(failures "${failures}\nfit --help: exit 4 does not say that --report and --plot are still written:\n${help}")
+endif()
 if(NOT EXISTS "${WORK}/unrelated.csv")
   set(failures "${failures}\noverwrite-input: the input log was destroyed")
 endif()

@@ -152,7 +152,8 @@ struct ProfileSummary {
 };
 
 /// The tool's verdict on a fit that ran. kOk only if every stage converged, every log is
-/// explained to its noise floor (FitOptions::max_floor_ratio) and no parameter sits at a bound.
+/// explained to its noise floor (FitOptions::max_floor_ratio), no parameter sits at a bound and
+/// at least one parameter is determined.
 enum class FitVerdict {
   kOk,          ///< the result can be used as it is
   kNotTrusted,  ///< written, but `problems` says why it cannot be taken at face value
@@ -247,15 +248,17 @@ void JudgeFit(FitResult& r);
 const char* VerdictName(FitVerdict v);
 
 /// Fits the free parameters of `init` to the logs. Throws InputError for invalid options or
-/// unusable logs (too short, u constant, y never moving: the message names the log). A fit that
-/// runs but does not explain the data returns ok = false with the reason in `message`.
+/// unusable logs (too short, u constant, y never moving, too few samples left by the decimation:
+/// the message names the log). A fit that runs but does not explain the data returns ok = false
+/// with the reason in `message`.
 FitResult Fit(const std::vector<LogData>& logs, const PlantParams<double>& init, const FitOptions& options);
 
 /// Scores a held-out log under fixed parameters: the segment states (and the initial state) are
 /// fitted, the parameters are not. Throws InputError for an unusable log.
 LogFitStats ScoreLog(const LogData& log, const PlantParams<double>& params, const FitOptions& options);
 
-/// NRMSE fit [%]: 100·(1 − ‖y − ŷ‖/‖y − mean(y)‖). NaN if ŷ has a non-finite entry.
+/// NRMSE fit [%]: 100·(1 − ‖y − ŷ‖/‖y − mean(y)‖). NaN if ŷ has a non-finite entry, or if y is
+/// constant: its deviation from its mean no larger than the rounding of the mean.
 double FitPercent(const std::vector<double>& y, const std::vector<double>& y_hat);
 
 /// The printed report (parameters, intervals, correlation, bounds, identifiability, logs).
