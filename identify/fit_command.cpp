@@ -334,10 +334,12 @@ void AddFitCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--no-pole-swap", a->no_pole_swap,
                 "Do not restart from the point with valve and mechanical poles swapped");
-  cmd->add_option("--max-iterations", a->max_iterations, "Ceres iterations per stage")->capture_default_str();
+  cmd->add_option("--max-iterations", a->max_iterations, "Ceres iterations per stage")
+      ->type_name("N")
+      ->capture_default_str();
   cmd->add_option("--threads", a->threads, "Threads for the residual evaluation (0 = all cores)")
-      ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->type_name("N")
+      ->capture_default_str();
   cmd->add_option("--max-step", a->max_step, "Longest simulator sub-step [s]")->capture_default_str();
   cmd->add_option("--min-fit", a->min_fit, "A log fitted worse than this [%] makes the fit fail")
       ->capture_default_str();

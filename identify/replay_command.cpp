@@ -39,6 +39,13 @@ void RunReplay(const ReplayArgs& a) {
   CheckOutputFile("--out", a.out);
   const PlantFile plant_file = ReadPlantFile(a.plant);
   const LogData log = ReadLogs({a.input}, a.log, plant_file.params).front();
+  if (const double steps = TotalSubSteps(log.t, a.max_step); steps > kMaxReplaySubSteps) {
+    char interval[32];
+    std::snprintf(interval, sizeof interval, "%.4g", log.median_dt);
+    throw InputError("--max-step " + FormatDouble(a.max_step) + ": " + a.input + " would take " +
+                     FormatDouble(steps) + " sub-steps (at most " + FormatDouble(kMaxReplaySubSteps) +
+                     "); a step of the log's own interval, " + interval + " s, is enough");
+  }
   const std::size_t n = log.size();
 
   const Plant<double> plant(plant_file.params);

@@ -199,9 +199,7 @@ void AddCompareCommand(CLI::App& app) {
   cmd->add_option("--name", a->name, "File name stem of the outputs (default compare)")->type_name("NAME");
   cmd->add_option("--title", a->title, "Title of the table and the plot")->type_name("TEXT");
   cmd->add_option("--plot-stride", a->stride, "Plot every N-th sample (default 10)")->type_name("N");
-  cmd->add_option("--threads", a->threads, "Threads (default 0 = all cores)")
-      ->type_name("N")
-      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--threads", a->threads, "Threads (default 0 = all cores)")->type_name("N");
   cmd->add_option(
          "--plants", a->plants,
          "Also run every gain set on N plants drawn from box:PERCENTxN or fit[:SCALE]xN and tabulate "

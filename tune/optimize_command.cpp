@@ -488,9 +488,7 @@ void AddOptimizeCommand(CLI::App& app) {
                   "Significant digits of the cost the search sees; constraints to 1e-6 (default 6; "
                   "0 = all)")
       ->type_name("N");
-  cmd->add_option("--threads", a->threads, "Scenario threads (default 0 = all cores)")
-      ->type_name("N")
-      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--threads", a->threads, "Scenario threads (default 0 = all cores)")->type_name("N");
   cmd->add_option("--checkpoint", a->checkpoint,
                   "Checkpoint file: written every N evaluations; resumed if present")
       ->type_name("FILE");

@@ -23,6 +23,7 @@
 #include "pneutune/io/error.h"
 #include "pneutune/io/json_fields.h"
 #include "pneutune/io/params_json.h"
+#include "pneutune/sim/simulator.h"
 
 namespace pneutune {
 namespace {
@@ -127,6 +128,13 @@ FitResult Fit(const std::vector<LogData>& logs, const PlantParams<double>& init,
   if (logs.empty()) throw InputError("fit: no logs given (--log)");
   for (std::size_t i = 0; i < logs.size(); ++i) CheckLog(logs[i], i, options);
   CheckDecimation(logs, options);
+  for (std::size_t i = 0; i < logs.size(); ++i) {
+    if (const double steps = TotalSubSteps(logs[i].t, options.sim.max_step); steps > kMaxReplaySubSteps) {
+      throw InputError("--max-step " + FormatDouble(options.sim.max_step) + ": " + LogName(logs[i], i) +
+                       " would take " + FormatDouble(steps) + " sub-steps per replay (at most " +
+                       FormatDouble(kMaxReplaySubSteps) + ", and the fit replays it every iteration)");
+    }
+  }
 
   FitResult result;
   result.options = options;

@@ -33,6 +33,21 @@ inline std::size_t SubSteps(double dt, double max_step) {
   return static_cast<std::size_t>(std::ceil(dt / max_step - 1e-9));
 }
 
+/// Sub-steps a replay over the stamps `t` takes (SubSteps of every interval), as a double so that
+/// an absurd --max-step cannot overflow the count.
+inline double TotalSubSteps(std::span<const double> t, double max_step) {
+  double total = 0.0;
+  for (std::size_t k = 0; k + 1 < t.size(); ++k) {
+    const double dt = t[k + 1] - t[k];
+    total += dt > max_step ? std::ceil(dt / max_step - 1e-9) : 1.0;
+  }
+  return total;
+}
+
+/// The most sub-steps a command lets one replay of one log take: 1e9 steps are about two minutes
+/// of a double replay here (100 ns a step) and hours of a fit, which replays every iteration.
+inline constexpr double kMaxReplaySubSteps = 1e9;
+
 /// Why a run stopped early, with where it happened.
 struct SimStatus {
   bool ok = true;
