@@ -133,7 +133,7 @@ Experiment ExperimentFromJson(const nlohmann::json& j, const std::string& source
   const std::string signal =
       r.String("metrics_signal", x.metrics.signal == MetricsSignal::kTrue ? "true" : "measured");
   for (const char* doc : {"name", "description", "notes"}) {
-    if (r.Has(doc)) r.Allow(doc);
+    if (r.Has(doc)) r.String(doc);  // free text, but text: "name": 5 is a mistake worth naming
   }
   r.Finish();
 

@@ -21,38 +21,36 @@ function(expect_no_temporaries what)
   endif()
 endfunction()
 
+# replay --out <link>: must succeed and leave the link a link.
+function(replay_keeps_link link what)
+  execute_process(COMMAND "${IDENTIFY}" replay --plant "${plant}" --input "${log}" --out "${link}"
+                  RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "replay --out <${what}> failed (${rc}): ${out}${err}")
+  endif()
+  if(NOT IS_SYMLINK "${link}")
+    message(FATAL_ERROR "replay --out <${what}> replaced the link by a regular file")
+  endif()
+  expect_no_temporaries("replay --out <${what}>")
+endfunction()
+
 # 1. A symbolic link to /dev/null (never /dev/null itself: a regression would replace the
 #    machine's device). Before the fix the link was replaced by a regular file with the output.
 file(CREATE_LINK /dev/null "${WORK}/to-null.csv" SYMBOLIC RESULT link_rc)
 if(NOT link_rc EQUAL 0)
   message(FATAL_ERROR "cannot create a symbolic link in ${WORK}: ${link_rc}")
 endif()
-execute_process(COMMAND "${IDENTIFY}" replay --plant "${plant}" --input "${log}" --out "${WORK}/to-null.csv"
-                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-if(NOT rc EQUAL 0)
-  message(FATAL_ERROR "replay --out <link to /dev/null> failed (${rc}): ${out}${err}")
-endif()
-if(NOT IS_SYMLINK "${WORK}/to-null.csv")
-  message(FATAL_ERROR "replay --out <link to /dev/null> replaced the link by a regular file")
-endif()
+replay_keeps_link("${WORK}/to-null.csv" "a link to /dev/null")
 execute_process(COMMAND test -c /dev/null RESULT_VARIABLE is_char)
 if(NOT is_char EQUAL 0)
   message(FATAL_ERROR "/dev/null is no longer a character device")
 endif()
-expect_no_temporaries("replay --out <link to /dev/null>")
 
 # 2. A symbolic link to a regular file with mode 600: the file gets the output, the link stays.
 file(WRITE "${WORK}/real.csv" "old\n")
 file(CHMOD "${WORK}/real.csv" PERMISSIONS OWNER_READ OWNER_WRITE)
 file(CREATE_LINK real.csv "${WORK}/link.csv" SYMBOLIC)
-execute_process(COMMAND "${IDENTIFY}" replay --plant "${plant}" --input "${log}" --out "${WORK}/link.csv"
-                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-if(NOT rc EQUAL 0)
-  message(FATAL_ERROR "replay --out <link to a file> failed (${rc}): ${out}${err}")
-endif()
-if(NOT IS_SYMLINK "${WORK}/link.csv")
-  message(FATAL_ERROR "replay --out <link to a file> replaced the link by a regular file")
-endif()
+replay_keeps_link("${WORK}/link.csv" "a link to a file")
 file(STRINGS "${WORK}/real.csv" head LIMIT_COUNT 1)
 if(NOT head STREQUAL "t,u,y,v,p,z,h")
   message(FATAL_ERROR "the file the link names did not get the output (starts with \"${head}\")")
@@ -61,7 +59,6 @@ execute_process(COMMAND stat -c %a "${WORK}/real.csv" OUTPUT_VARIABLE mode OUTPU
 if(NOT mode STREQUAL "600")
   message(FATAL_ERROR "the output's permissions changed from 600 to ${mode}")
 endif()
-expect_no_temporaries("replay --out <link to a file>")
 
 # 3. Stopped by a signal while the output is being written: a 30,000 s simulation (3e8 samples,
 #    minutes) stopped after 2 s; the previous output stays, no temporary is left.
