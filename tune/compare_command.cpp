@@ -85,10 +85,9 @@ void RunCompare(const CompareArgs& a) {
   for (const auto& f : ExperimentInputs(a.experiment)) inputs.push_back(f);
   RefuseOverwrite(md, inputs);
   RefuseOverwrite(csv, inputs);
-  if (!a.no_plot) {  // the plot's data files, script and image (compare_report.h, PlotComparison)
-    for (std::size_t i = 0; i < entries.size(); ++i)
-      RefuseOverwrite((dir / (a.name + "_" + std::to_string(i + 1) + ".csv")).string(), inputs);
-    for (const char* ext : {".gp", ".png", ".svg"}) RefuseOverwrite((dir / (a.name + ext)).string(), inputs);
+  if (!a.no_plot) {
+    for (const std::string& f : tune::PlotFiles(a.out_dir, a.name, entries.size()))
+      RefuseOverwrite(f, inputs);
   }
 
   // The plants of --plants are drawn before any run, so that a bad variation or fit section fails

@@ -43,10 +43,12 @@ int RegisterTemporary(const std::string& tmp) {
   return -1;  // more than kSlots outputs open at once: that one is not removed on a signal
 }
 
-void Unregister(int slot) {
+// Frees the slot (if any) and forgets it.
+void Unregister(int& slot) {
   if (slot < 0) return;
   g_slots[slot].armed.store(false, std::memory_order_release);
   g_slots[slot].claimed.store(false, std::memory_order_release);
+  slot = -1;
 }
 
 extern "C" void RemoveTemporariesAndDie(int sig) {
@@ -127,18 +129,15 @@ void AtomicFile::Commit() {
   if (!ok || !closed) {
     std::remove(tmp_.c_str());
     Unregister(slot_);
-    slot_ = -1;
     throw InputError(path_ + ": write failed: " + std::strerror(err));
   }
   if (std::rename(tmp_.c_str(), target_.c_str()) != 0) {
     const int e = errno;
     std::remove(tmp_.c_str());
     Unregister(slot_);
-    slot_ = -1;
     throw InputError(path_ + ": cannot replace file: " + std::strerror(e));
   }
   Unregister(slot_);
-  slot_ = -1;
 }
 
 void WriteFileAtomic(const std::string& path, const std::string& content) {

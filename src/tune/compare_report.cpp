@@ -295,6 +295,18 @@ void WriteRobustnessCsv(const std::string& path, const std::vector<RobustnessRow
   WriteFileAtomic(path, os.str());
 }
 
+std::string PlotDataFile(const std::string& dir, const std::string& base, std::size_t i) {
+  return (std::filesystem::path(dir) / (base + "_" + std::to_string(i + 1) + ".csv")).string();
+}
+
+std::vector<std::string> PlotFiles(const std::string& dir, const std::string& base, std::size_t runs) {
+  std::vector<std::string> files;
+  for (std::size_t i = 0; i < runs; ++i) files.push_back(PlotDataFile(dir, base, i));
+  for (const char* ext : {".gp", ".png", ".svg"})
+    files.push_back((std::filesystem::path(dir) / (base + ext)).string());
+  return files;
+}
+
 PlotResult PlotComparison(const std::vector<CompareRun>& runs, const Experiment& exp, const std::string& dir,
                           const std::string& base, std::size_t stride, const std::string& title) {
   PlotResult res;
@@ -304,7 +316,7 @@ PlotResult PlotComparison(const std::vector<CompareRun>& runs, const Experiment&
   double max_e = 0.0;
   const double t0 = std::max(0.0, exp.step_time - 0.05);
   for (std::size_t i = 0; i < runs.size(); ++i) {
-    const std::string path = (d / (base + "_" + std::to_string(i + 1) + ".csv")).string();
+    const std::string path = PlotDataFile(dir, base, i);
     CsvWriter csv(path, {"t", "r", "y", "e", "e_lo", "e_hi", "u"});
     const auto& tr = runs[i].trace;
     for (std::size_t k = 0; k < tr.size(); ++k) {

@@ -10,9 +10,7 @@ std::atomic<int> g_stop_signal{0};
 static_assert(std::atomic<int>::is_always_lock_free);
 
 extern "C" void OnStopSignal(int sig) { g_stop_signal.store(sig, std::memory_order_relaxed); }
-}  // namespace
 
-namespace {
 // The actions in place before InstallStopSignalHandlers (e.g. the removal of temporary files,
 // atomic_file.h), restored by RemoveStopSignalHandlers.
 struct sigaction g_previous_int {

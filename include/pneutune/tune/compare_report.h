@@ -62,6 +62,11 @@ struct PlotResult {
 PlotResult PlotComparison(const std::vector<CompareRun>& runs, const Experiment& exp, const std::string& dir,
                           const std::string& base, std::size_t stride = 10, const std::string& title = "");
 
+/// The files PlotComparison may write for `runs` runs: the data file of run i (0-based) is
+/// PlotDataFile(dir, base, i); then the script, and the image under either extension.
+std::string PlotDataFile(const std::string& dir, const std::string& base, std::size_t i);
+std::vector<std::string> PlotFiles(const std::string& dir, const std::string& base, std::size_t runs);
+
 /// One gain set over many plants (robustness): how often the envelope held, the spread of ITAE.
 struct RobustnessRow {
   std::string label, controller;
