@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
 # pneutune set-up: installs what is missing (Debian packages), configures, builds, and then
 #   ./setup.sh main [OUT]   runs the main job (identify → tune → export on data/logs/) into OUT
 #   ./setup.sh test         builds and runs every test (what CI runs)

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # pneutune_add_part(<name> [STATIC] [NO_INSTALL] [DEPENDS <part or target>...])
 #
 # One library per part: pneutune_<name> (alias pneutune::<name>) from src/<name>/*.cpp, or an

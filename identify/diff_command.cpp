@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `pneutune-identify diff`: two plant files side by side (e.g. fitted vs the true lab stage),
 // with the relative difference and, where the first file has a fit section, its standard error.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The flags that say how a log file is written (columns, units, separator, comment lines, stage
 // travel), shared by every command that reads logs, and the one function that reads and checks

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // pneutune-identify: fit the plant model to logged step data, or replay a log through a plant.
 // A thin command line over pneutune::identify; each subcommand lives in its own file.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `pneutune-identify replay`: open-loop replay of a log through a plant model (log format: README.md): the
 // plant starts at rest, is driven by the log's u under the zero-order-hold convention, and its
 // simulated states are written next to the log's time and command.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 find_package(GTest REQUIRED)
 find_package(benchmark QUIET)
 include(GoogleTest)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `pneutune-tune compare`: the paper's Table 3 — several gains files run on the same plant and
 // experiment (same noise seed), scored with the same metrics; printed, written as Markdown and CSV,
 // and plotted with gnuplot.

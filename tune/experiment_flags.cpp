@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "experiment_flags.h"
 
 #include <filesystem>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The experiment flags (--experiment and its overrides --dt, --step, --reference, --quantization,
 // ...) of the commands that run one experiment per gain set: simulate and compare share them.

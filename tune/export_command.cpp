@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `pneutune-tune export`: a gains file → a C99 header for the DSP firmware (and optionally a
 // normalized JSON copy), with the provenance of the source file.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // pneutune-tune: tune the controller offline on a plant model; simulate, compare and export gains.
 // A thin command line over pneutune::tune; each subcommand lives in its own file.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `pneutune-tune optimize`: tune a controller's gains on a plant model against ITAE over a set of
 // scenarios (steps of several sizes and both signs, LVDT noise seeds, optional plant variations),
 // with a global NLopt stage and a local polish. Writes a gains file with a "tuning" section.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The library's errors name its options ("scenarios.steps '0': expected ..."); the command line
 // names its flags. NamingFlags runs a step of a command and, when an InputError from it starts

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `pneutune-tune simulate`: one closed-loop run of a controller (gains file) on a plant, with
 // the controller's model copy on --model (default: the same plant). Writes the trace (or, with
 // --as-log, a synthetic log in the log format with the measured, noisy y) and the metrics.

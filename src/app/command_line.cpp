@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "pneutune/app/command_line.h"
 
 #include <cmath>

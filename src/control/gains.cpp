@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "pneutune/control/gains.h"
 
 #include <charconv>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "pneutune/identify/continuity_tightening.h"
 
 #include <cstdio>

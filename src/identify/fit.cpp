@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Fit(): the identification run, written once for every method (residual_model.h). The
 // reasoning behind each part is with the part: multiple shooting in output_error_model.cpp, the
 // segment start states in segment_starts.h, the inverse model in inverse_model.cpp, staging, the

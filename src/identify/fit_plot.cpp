@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "pneutune/identify/fit_plot.h"
 
 #include <cstdlib>

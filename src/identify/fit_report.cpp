@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The printed report and the plant file's "fit" section.
 
 #include <ceres/version.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Staged fitting, the design-start race and the pole-swap restart.
 //
 // Why staged fitting and the pole-swap restart (measured on the golden logs, Table 2 start):

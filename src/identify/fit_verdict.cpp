@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The verdict on a fit: whether the tool can stand behind it, and if not, why and what to try.
 //
 // "ok" needs three things the result itself can show:

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "pneutune/identify/free_parameters.h"
 
 #include <algorithm>

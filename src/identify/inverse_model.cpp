@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The inverse-model method (inverse_model_cost.h) replaces the segments by one force-balance
 // residual block (and one start block) per log. It needs no shooting and no staging: its
 // residuals are smooth in θ and (nearly) linear in the force parameters m, σ2, Fc, K_air,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "pneutune/identify/inverse_model_cost.h"
 
 #include <ceres/jet.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "pneutune/identify/log_condition.h"
 
 #include <algorithm>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Output error by multiple shooting.
 //
 // Why multiple shooting rather than one replay per log: the stage integrates velocity, so a

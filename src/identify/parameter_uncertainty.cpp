@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "pneutune/identify/parameter_uncertainty.h"
 
 #include <ceres/ceres.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Profile-likelihood intervals: the refits, the bracketing and the root search
 // (profile_likelihood.h says why and what is reported).
 

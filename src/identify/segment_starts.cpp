@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "pneutune/identify/segment_starts.h"
 
 #include <algorithm>

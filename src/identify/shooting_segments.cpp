@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "pneutune/identify/shooting_segments.h"
 
 #include <algorithm>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "pneutune/io/csv_writer.h"
 
 #include <cassert>

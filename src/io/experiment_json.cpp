@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "pneutune/io/experiment_json.h"
 
 #include <charconv>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "pneutune/io/fit_uncertainty.h"
 
 #include <algorithm>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "pneutune/io/json_fields.h"
 
 #include <sys/stat.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "pneutune/io/log_csv.h"
 
 #include <fcntl.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "pneutune/io/metrics_json.h"
 
 #include <cmath>

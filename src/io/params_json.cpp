@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "pneutune/io/params_json.h"
 
 #include <array>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "pneutune/io/text_list.h"
 
 #include <cerrno>

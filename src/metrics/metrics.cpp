@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "pneutune/metrics/metrics.h"
 
 #include <algorithm>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "pneutune/model/plant_validity.h"
 
 #include <charconv>

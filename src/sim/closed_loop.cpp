@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "pneutune/sim/closed_loop.h"
 
 #include <cmath>

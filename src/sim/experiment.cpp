@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "pneutune/sim/experiment.h"
 
 #include <algorithm>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "pneutune/tune/closed_loop_objective.h"
 
 #include <algorithm>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "pneutune/tune/compare_report.h"
 
 #include <fcntl.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "pneutune/tune/decision_vars.h"
 
 #include <algorithm>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "pneutune/tune/mpi_session.h"
 
 #include <cstdio>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Closed-loop speed: one 3 s run at 10 kHz (30,001 samples) of each controller on the Table 2
 // plant with 1 µm RMS LVDT noise, no trace — what the tuner pays per scenario evaluation.
 // Target for PPC-SMC: ≤ 5 ms per run. items/s = samples/s.

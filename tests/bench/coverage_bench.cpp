@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Do the fit's 95 % intervals mean what they say? One synthetic plant (the golden truth, every
 // default-free parameter 20–40 % from Table 2), two closed-loop step logs (+3 mm, −2 mm, 2 s at
 // 10 kHz, 1 µm noise) per noise seed, fitted with the defaults from Table 2; over the seeds,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Identification speed (issue 4): the golden fit — 3 closed-loop logs × 3 s at 10 kHz (90,003
 // samples), default free set (8 parameters), from Table 2, on one thread — with automatic
 // differentiation (ceres::Jet through the simulator) and, for comparison, with central numeric

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Identification generalization (issue 11 item 6): random plants around Table 2, three 3 s,
 // 10 kHz PD step logs each from the independent stage (not pneutune's simulator, not its
 // controller), 1 µm noise, 16-bit quantization on odd plants; fitted with the defaults from

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // ReadLogCsv throughput on a 60 s, 10 kHz log (600,000 rows of t,u,y as a DSP writes them).
 // The file is generated once in the temp directory.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Open-loop replay speed: one 3 s log at 10 kHz (30,000 samples) through Simulator::Replay on the
 // Table 2 plant, with double (tuning, replay) and with ceres::Jet (identification).
 // items/s = samples/s; the ns_per_sample counter is 1e9 / items_per_second. Standalone:

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Tuning throughput (issue 5): one objective evaluation (the default ±1/±3 mm scenarios on the
 // default 3 s experiment) on 1 and 2 threads, and whole tuning runs with the fast and default
 // budgets. Rates are reported as counters "evals/s". Run e.g.

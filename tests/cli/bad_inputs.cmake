@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Runs every case of tests/data/bad/MANIFEST (format described at the top of that file): each
 # must exit non-zero, not as an internal error or a crash, within 5 s, leave no output behind,
 # and print a message containing the expected substring.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # `pneutune-tune compare` on three quickly tuned gains files: the Table 3 Markdown and CSV, the
 # gnuplot plot (when gnuplot is installed), and the note when it is not on PATH.
 # cmake -DIDENTIFY=<exe> -DTUNE=<exe> -DSRC=<repo> -DWORK=<scratch> -P compare_example.cmake

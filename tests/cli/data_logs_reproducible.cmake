@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # The shipped logs in data/logs/ are reproduced bit for bit by their documented command
 # (data/logs/regenerate.cmake). If the model's numerics change on purpose, regenerate them with
 # `./setup.sh logs` and commit the new files.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # `pneutune-tune export` writes a C99 header that compiles with cc -std=c99 -Wall -Wextra -pedantic -Werror and
 # whose values read back bit-identical to the --json export's header_constants, with the
 # provenance block (source SHA-256 equal to `cmake -E sha256sum` of the gains file); outputs are

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # The header of `pneutune-tune export` is what the firmware can build from alone: for shipped gains
 # and plant files it compiles as C99 with cc -std=c99 -Wall -Wextra -pedantic -Wundef -Werror, a
 # C program uses every switch in #if (-Wundef: a missing switch is an error, not a silent 0) and

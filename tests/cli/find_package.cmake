@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # The installed package works for a consumer: `cmake --install` of this build into a scratch
 # prefix, then a separate project that does find_package(pneutune) and links pneutune::sim
 # builds and runs (a 0.5 V step held for 0.2 s moves the Table 2 stage forward, and the

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Bad inputs to `pneutune-identify fit`: each must end with a clear one-line message and a non-zero
 # exit code (2 = bad input, 4 = the fit ran but explains nothing), never a crash or "internal
 # error", and must not leave an output file (--out) behind. The logs are generated here.

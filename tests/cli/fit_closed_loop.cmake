@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Golden fit on closed-loop logs made by the tuning tool (issue 4 acceptance):
 #   pneutune-tune simulate --plant data/plants/lab-stage-true.json --gains data/gains/default-ppc-smc.json \
 #       --as-log --step S --out log.csv                      (S = +5, -3, +8 mm; 1 µm LVDT noise)

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Real data (issue 4 acceptance): the EMPS benchmark training file, fitted from
 # data/plants/emps-init.json, scored on the pulses file:
 #   pneutune-identify fit [--method idim] --plant data/plants/emps-init.json --log emps_train_DATA_EMPS.csv \

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # A log that does not start at rest: the shipped +1 mm log cut at t = 1.05 s, 50 ms into the
 # step, with the stage moving at ~12 mm/s. A rest start would have to explain that velocity with
 # the valve (K_air came out 358 Pa/V against 52,000 when it was forced to rest). The default

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Logs as DSPs write them (issue 13): a log in ms and mm, ';'-separated, with a comment line
 # before the header, is read with --columns/--units (separator and comments by default) into the
 # same SI data as the original, fitted, and the way it was read is in the fit section's

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Bad `optimize` inputs exit with 2 and a message naming the problem, before any simulation, and
 # write nothing.
 # cmake -DIDENTIFY=<exe> -DTUNE=<exe> -DSRC=<repo> -DWORK=<scratch> -P optimize_bad_inputs.cmake

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # `pneutune-tune optimize` end to end on short experiments and small budgets: the gains file and
 # its tuning section, bit-identical reruns with the same seed, 1 vs 2 threads, the baselines,
 # --list-vars.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Ctrl-C during `optimize`: SIGINT makes it write the best gains so far and the checkpoint and
 # exit with 130; the same command then resumes from the checkpoint (local stage) and finishes.
 # cmake -DIDENTIFY=<exe> -DTUNE=<exe> -DSRC=<repo> -DWORK=<scratch> -P optimize_interrupt.cmake

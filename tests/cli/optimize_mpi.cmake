@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # `mpirun -np N pneutune-tune optimize`: the scenarios of each evaluation are spread over the ranks
 # and gathered into fixed slots on rank 0, so 2 and 3 ranks give the gains and cost of the 1-rank
 # run exactly (same bits); a SIGTERM to one worker rank stops the whole run with the best gains so

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # `--require`: step-response requirements become tuning constraints, PPC-SMC's funnel is set from
 # them, the tuned gains hold them on the plant they were tuned on and the report says so; compare
 # marks each requirement held or missed; a malformed requirement is a usage error naming the item.

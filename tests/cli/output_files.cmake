@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # How outputs are written (io/atomic_file.h), seen from the command line: a device or FIFO named
 # as the output is written to, not replaced by a regular file; a symbolic link keeps pointing at
 # its file, which gets the content and keeps its permissions; a run stopped by SIGINT or SIGTERM

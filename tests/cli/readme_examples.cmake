@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Every `$ pneutune-…` command shown in README.md runs, in order, from a scratch folder that sees
 # the repository's data/ and tests/data/ (symlinks), and must exit 0 (or the code its line names
 # with a trailing "# exit N").

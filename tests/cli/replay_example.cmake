@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # README example: replay the shipped 10 kHz step log through the paper's Table 2 plant.
 #   pneutune-identify replay --plant data/plants/paper-table2.json \
 #       --input tests/data/replay_step_10khz.csv --out sim.csv

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # replay's options: --help text, --columns, CRLF/BOM logs, irregular sampling, --max-step,
 # --y0-from-log, --quiet; a constant logged y. Bad values and refused outputs are in
 # bad_inputs.cmake.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # `simulate --as-log` writes a synthetic log in the log format (t, r, u, y with the measured
 # y). With no noise, replaying that log's u open-loop through the same plant
 # (`pneutune-identify replay`) must reproduce its y: the two tools agree on the sample convention.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # `simulate` and `export` refuse bad gains files and flags with exit code 2 and a one-line
 # message naming the file and key.
 # cmake -DIDENTIFY=<exe> -DTUNE=<exe> -DSRC=<repo> -DWORK=<scratch> -P simulate_bad_inputs.cmake

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # `pneutune-tune simulate` writes the trace with its documented columns, one row per sample,
 # and the metrics JSON with its documented keys; flags override the experiment file.
 # cmake -DIDENTIFY=<exe> -DTUNE=<exe> -DSRC=<repo> -DWORK=<scratch> -P simulate_trace.cmake

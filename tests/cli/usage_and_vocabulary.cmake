@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Issue 13's first list, each bullet a check that would have caught it:
 # - exit codes: every CLI usage error exits 2 (not CLI11's 104/106/109/114) naming the flag;
 #   an unknown command lists the valid ones; --help and --version exit 0;

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The filtered right coprime factorization inner loop: with the plant equal to the model copy
 // the closed loop from r* to y is the linear system of eq. (21) (y = y_n), the valve is inverted
 // for the sampled hold (second order in dt, not the first-order differenced law), saturation

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // PDD2 on the linear mass-spring-damper model (the Ishii et al. baseline): the pole-placement
 // design, stability of the starting gains on the Table 2 plant, and the Coulomb-friction
 // steady-state error a controller without integral action must show.

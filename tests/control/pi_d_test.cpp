@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // PI-D on the unfiltered coprime factorization (the Aoki et al. baseline): the starting gains
 // are stable on the Table 2 plant, the integrator removes the steady-state error, the
 // conditional integration prevents windup on a saturating step, and the noise sensitivity of the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // PPC-SMC (paper §2.3, §4.2, eqs. 23–41): the re-derived ė̃ and ë̃ against finite differences of
 // ẽ (and the paper's printed C(t), D(t) shown to fail the same check), the clamp at the envelope,
 // the start-up hold, and the closed loop with the Table 2 gains (both documented readings):

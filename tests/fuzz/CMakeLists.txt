@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # libFuzzer harnesses for the input readers (issue 7). Clang only:
 #   cmake -S . -B build-fuzz -DCMAKE_CXX_COMPILER=clang++ -DPNEUTUNE_BUILD_TESTS=ON -DPNEUTUNE_FUZZ=ON
 #   cmake --build build-fuzz --target pneutune_fuzzers

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Shared by the libFuzzer harnesses: InputError is the expected outcome for bad input; any other
 // exception, a crash, a sanitizer report or a non-finite value in an accepted result is a finding

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // libFuzzer harness for gains files: GainsFromJson(ParseJson(text, src), src), the path
 // ReadGainsFile takes after reading the file. Accepted gains must be finite, pass ValidateGains
 // and survive GainsToJson -> text -> GainsFromJson unchanged.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // libFuzzer harness for the step-log reader (ParseLogCsv, the in-memory core of ReadLogCsv).
 // The input is the CSV text. It is read with the default column names and min_rows = 3 and 0,
 // and, when its first line parses as a --columns spec, with that mapping too.

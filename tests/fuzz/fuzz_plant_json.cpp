@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // libFuzzer harness for plant parameter files: PlantFromJson(ParseJson(text, src), src), the
 // path ReadPlantFile takes after reading the file. An accepted plant must hold finite values that
 // pass ValidatePlant, survive PlantToJson -> PlantFromJson unchanged (bit for bit), and replay a

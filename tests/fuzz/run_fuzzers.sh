@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
 # Builds the libFuzzer harnesses with clang and runs each for a bounded time (issue 7).
 #   tests/fuzz/run_fuzzers.sh [build-dir]        (default: <repo>/build-fuzz)
 # Environment:

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The last stage with stiffer continuity (continuity_tightening.h): it must reach more of the
 // logs' information without giving up the fit.
 

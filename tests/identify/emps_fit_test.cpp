@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Real data: the EMPS benchmark (Janot, Gautier, Brunot 2019), an electro-mechanical positioning
 // stage with friction at 1 kHz in closed loop. The stage is expressed as a plant with an ideal
 // actuator (T_air = 0, 4·S_d·K_air = gtau = 35.15 N/V), k = 0 and Fs = Fc (ΔF held at 0, so the

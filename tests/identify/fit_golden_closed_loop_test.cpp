@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Golden synthetic fit on closed-loop logs (the usual case): the same truth as fit_golden_test.cpp
 // under a PID on the noisy measurement, reference steps of +5, −3 and +8 mm at t = 1 s. The logs
 // start cold (p = 0, z = 0) while the truth has a 4 mV valve offset, so the fitted initial state

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Golden synthetic fit (issue acceptance): three 3 s, 10 kHz open-loop logs (steps of +5, −3 and
 // +8 mm) of a plant whose default-free parameters lie 20–40 % away from Table 2, 1 µm RMS LVDT
 // noise; the fit starts from Table 2. The valve pole (0.104 s) and the mechanical pole

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Segment start states from the model (issue: a fit started at the true parameters must start
 // at the noise floor, not walk away from the truth), the start-at-rest detection, and the
 // verdict on a fit that cannot be trusted.

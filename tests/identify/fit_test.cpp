@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Fit: options, bad logs, identifiability reporting, robust loss, decimation, validation, output.
 // Small problems (one or two 1.5 s logs, few free parameters) so the file runs in seconds; the
 // golden three-log fits are in fit_golden_test.cpp and fit_golden_closed_loop_test.cpp.

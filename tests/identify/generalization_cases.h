@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The generalization benchmark's cases: random plants around Table 2, each with three 3 s,
 // 10 kHz step logs made by the independent stage (independent_stage.h) under a PD controller on

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // A subset of the generalization benchmark (tests/bench/generalization_bench.cpp) as a test:
 // two tier-1 plants — every default-free parameter drawn away from Table 2, logs from the
 // independent stage under a PD on the noisy measurement — fitted with the defaults from Table 2

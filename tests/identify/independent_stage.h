@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // An implementation of the plant of paper eq. (13) that shares no code with pneutune's model or
 // simulator (only the parameter struct): its own right-hand side, written from the equations,

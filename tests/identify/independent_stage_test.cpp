@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The independent stage (RK4 at 10 µs, its own right-hand side) against pneutune's Simulator
 // (exponential-midpoint scheme at 0.1 ms) replaying the same commands from the same state: on
 // Table 2 and on two random plants of the generalization benchmark, for a ±1 V open-loop run and

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The inverse-model (IDIM) fit: its zero-phase filter, its residual's derivatives, and parameter
 // recovery from synthetic logs of the simulator (the EMPS real-data case is in emps_fit_test.cpp).
 

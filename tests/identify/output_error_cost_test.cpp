@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "pneutune/identify/output_error_cost.h"
 
 #include <ceres/jet.h>

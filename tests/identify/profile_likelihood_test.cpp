@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Profile-likelihood intervals (profile_likelihood.h): on a well-determined fit they must be the
 // Jacobian intervals, each end must lie where the refitted cost has risen by Δ·s², and a bound
 // inside the interval must leave that side open, never a number.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Logs sampled at other rates than 10 kHz. The fit replays each log with u held on every sample
 // interval [t_k, t_k+1) and sub-steps the plant to SimOptions::max_step inside it, so a 1 kHz log
 // whose u really was held for 1 ms (a DSP running its loop at 1 kHz) is fitted as exactly as a

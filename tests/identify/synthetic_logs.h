@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Synthetic logs for identification tests: a "true" plant driven open loop by a command profile or
 // closed loop by a simple PID on the noisy measurement, with seeded Gaussian LVDT noise.

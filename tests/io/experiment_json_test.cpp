@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Experiment files and flags: defaults (paper §5), every key, validation messages, trajectory CSVs.
 
 #include "pneutune/io/experiment_json.h"

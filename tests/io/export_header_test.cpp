@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The exported C99 header: include guard, one constant per gain with unit and paper symbol,
 // provenance block; switches are int 0/1 usable in #if; it compiles with cc -std=c99 -Wall
 // -Wextra -pedantic -Werror, and the values a C program reads from it are bit-identical to the

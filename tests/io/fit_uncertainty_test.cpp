@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The fit section's standard errors and correlation: one schema, written and read back, and the
 // errors a malformed section gets (the key named).
 

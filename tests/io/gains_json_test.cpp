@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Gains files: the shipped files parse and round-trip; every bad input (unknown, missing and
 // mistyped keys, impossible values) throws an InputError that names the file and the key and
 // says what was expected and what was found.

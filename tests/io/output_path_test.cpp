@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "pneutune/io/output_path.h"
 
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "pneutune/io/sha256.h"
 
 #include <gtest/gtest.h>

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
 # The closed loop on another standard library: builds the closed-loop parts of the core library
 # (models, controllers, experiment, metrics, the plant and gains readers, the CSV writer) and
 # tests/libcxx/simulate_as_log.cpp with clang++ and LLVM's libc++, regenerates the shipped logs

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // A stand-in for `pneutune-tune simulate … --as-log` that needs only the closed-loop parts of the
 // core library (models, controllers, experiment, metrics, the plant and gains readers, the CSV
 // writer), so that it builds with clang and libc++ where Ceres and NLopt, built against

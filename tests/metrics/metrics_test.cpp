@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Metrics on analytic signals: an exponential decay e = A·e^(−τ/T) after the step has known
 // settling time T·ln(1/band), MAE, ITAE and steady-state error; a sine has a known total
 // variation; saturation time and a signal that never settles.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // ExpNearZero against the long-double exponential (series range) and std::exp (outside it), and
 // its Jet derivative.
 

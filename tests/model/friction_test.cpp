@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // LuGre friction with lubricant film (paper eq. 13): Stribeck curve in steady sliding, film time
 // constants, the exactness of the frozen-velocity step, and finite Jet derivatives at rest.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Jet derivatives of a replayed position, dy(t)/dθ for all 21 plant parameters, against central
 // finite differences of the double model: the gradient Ceres sees is the one of the simulated y.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The force balance of eq. (13) in its forms (forward: v'; inverse: the pressure for a given v')
 // and the equilibria built on it: rest (bristles carry the net force) and steady sliding.
 

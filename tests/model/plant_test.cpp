@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The plant of paper eq. (13) as a whole: right-hand side, presliding stiffness σ0 below
 // breakaway, and the terminal velocity of a constant command.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The one plant-validity check: what it accepts (Table 2, Fc = 0, an ideal valve) and that each
 // impossible parameter is reported by its plant-file key, the first one only.
 

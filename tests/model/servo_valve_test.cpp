@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // First-order servo valve (paper eq. 13): exact zero-order-hold update, clip and bias.
 
 #include "pneutune/model/servo_valve.h"

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
 # Builds the unit-test executables with gcc + AddressSanitizer + UndefinedBehaviorSanitizer
 # (PNEUTUNE_SANITIZE=ON, RelWithDebInfo with -g1) and runs them through ctest (issue 7).
 #   tests/sanitize/run_asan.sh [build-dir]        (default: <repo>/build-asan)

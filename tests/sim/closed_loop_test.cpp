@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The closed-loop runner: the sample convention, determinism from the seed, thread safety,
 // quantization, never throwing or returning NaN (invalid inputs and blow-ups are flagged with
 // finite penalty metrics), the measured-signal option, trajectories.

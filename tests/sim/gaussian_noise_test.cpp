@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The portable noise stream: the engine is the one the standard specifies, the stream for seed 1
 // is the golden one, the draws are standard normal, and the closed loop's LVDT noise is this
 // stream.

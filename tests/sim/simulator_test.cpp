@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The simulator and its exponential-midpoint step: convergence order, stability at large steps
 // and top speed, irregular sampling, the zero-order-hold sample convention, divergence reports.
 

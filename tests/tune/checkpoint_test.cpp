@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "pneutune/tune/checkpoint.h"
 
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The objective's arithmetic (normalization, sum/max, constraints, penalties for diverged and
 // NaN runs) on a fake runner, and thread-count invariance on the real closed loop.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The comparison report: the same experiment for every row, the Table 3 columns in Markdown and
 // CSV, robustness counts over sampled plants, and the gnuplot plot (or its note without gnuplot).
 

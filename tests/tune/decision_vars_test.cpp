@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The decision-variable map: bounds, log scaling, and the structural constraints of PPC-SMC
 // (0 < g_s < g_d, p_inf < p0, the step inside the envelope, σ in (0, 1)) hold at every point
 // of the unit box, including its corners.

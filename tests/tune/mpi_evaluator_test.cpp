@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The MPI dispatch's bookkeeping without a launcher (rank 0 of 1): the round-robin split covers
 // every scenario exactly once for any rank count, a dispatched evaluation gives the objective's
 // bits, and only rank 0 may drive rounds. The multi-rank runs are the ctest cli.optimize_mpi.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The NLopt driver on analytic objectives: it finds known minima, honours constraints (as NLopt
 // constraints and as penalties), never passes NaN to NLopt, is bit-reproducible for a seed, stops
 // on request with the best-so-far, and resumes from a checkpoint state.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Step-response requirements: the --require text, each requirement judged on a run, the
 // constraints they add to the objective, and the PPC-SMC funnel set from them.
 

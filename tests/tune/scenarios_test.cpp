@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "pneutune/tune/scenarios.h"
 
 #include <gtest/gtest.h>

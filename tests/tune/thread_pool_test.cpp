@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "pneutune/tune/thread_pool.h"
 
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Acceptance figure of issue 5 on the default experiment (its own file: the one realistic run of
 // the tune tests, ~10-20 s on 2 cores).
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The tuner end to end on the real closed loop. Unit tests use a short experiment (0.6 s, step at
 // 0.2 s) and small budgets; one test runs the default experiment for the acceptance figure.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // What the two command-line programs share: the exit code a command sets, and the one way a
 // program parses its command line and maps errors to exit codes:

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // What every controller reports for one sample (the closed loop traces and scores it).
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Inner loop of paper §4.1, eqs. (14)–(21): filtered right coprime factorization P = N·D⁻¹ with the
 // Bezout pair S(y) = y, M(w) = w/g_d, realized as

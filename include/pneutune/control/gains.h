@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Gains of the three position controllers (paper §4, Table 2): PPC-SMC on the filtered right coprime
 // factorization (the paper's method), and the paper's two baselines PI-D (Aoki et al., unfiltered

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Exact zero-order-hold discretization of small linear systems x' = A·x + B·u:
 // x_{k+1} = Φ·x_k + Γ·u_k with Φ = e^(A·dt), Γ = ∫₀^dt e^(A·s) ds·B, from the exponential of

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Baseline 2 of the paper's comparison (Ishii et al. [18, 19]): PDD2 on the valve voltage,
 // designed on a linear mass-spring-damper-valve approximation of the stage,

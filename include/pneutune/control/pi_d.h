@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Baseline 1 of the paper's comparison (Aoki et al. [20]): PI-D on the right coprime
 // factorization inner loop. PI acts on the error, D on the measured output (no derivative kick):

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Outer loop of paper §2.3/§4.2, eqs. (23)–(41): prescribed-performance sliding-mode control acting on
 // the closed inner loop of eq. (22), ÿ = −a1·ẏ − a2·y + f(t)·r*.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Velocity (and acceleration) estimates from the sampled, noisy position: the controllers never
 // read the true velocity. Both filters are discretized with the bilinear (Tustin) map, which keeps

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Fourth-order Butterworth low-pass, run forward and backward (zero phase), for the inverse-model
 // fit's data preparation: the same processing as the EMPS reference identification (Janot et

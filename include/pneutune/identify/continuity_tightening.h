@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // A last stage of the output-error fit with stiffer continuity between the shooting segments.
 //

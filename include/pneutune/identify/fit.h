@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Output-error identification of the plant from one or many logs (Ceres, automatic
 // differentiation through the simulator).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The logs given to a fit: how they are named in messages, what makes one unusable, and the
 // order in which the fit takes them.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Plots of a fit (measured vs fitted y, and the residual) as SVG files drawn by gnuplot.
 

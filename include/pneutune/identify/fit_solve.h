@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Solving a fit: one trust-region (dogleg) solve of an IdentificationProblem, the output-error
 // stage plan, and the stage loop over a ResidualModel with the design-start race and the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The free set of an identification: which plant parameters the fit moves, how each is scaled
 // for the solver, and its bounds. The solver works on θ, one unitless coordinate per free

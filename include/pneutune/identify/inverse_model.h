@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The inverse-model residual model (FitMethod::kInverseModel): one force-balance residual block
 // per log (inverse_model_cost.h) on θ and the log's start block [p_0, z_0], in one stage. The

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Inverse-model (equation-error) residuals of one log: the force balance of paper eq. (13)
 // evaluated along the *measured* motion, the IDIM of robot identification (Gautier; the EMPS

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // What a log says about itself before any model is fitted: the noise floor of its position
 // signal and whether the stage is at rest at its first samples.

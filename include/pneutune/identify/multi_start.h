@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Starting points of a fit besides the user's: a deterministic low-discrepancy design around
 // the start, and the pole-swapped point.

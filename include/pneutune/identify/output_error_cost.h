@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Output-error residuals of one multiple-shooting segment of a log.
 //

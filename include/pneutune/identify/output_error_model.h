@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The output-error residual model: simulated minus logged position over multiple-shooting
 // segments (shooting_segments.h), with continuity residuals between them and the segment start

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The uncertainty of a fitted θ: the information matrix of θ with the start states eliminated,
 // the parameters these logs cannot determine (its near-null directions), the covariance (the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Profile-likelihood intervals (`fit --profile`): for a free parameter θ_i, the cost minimized over
 // every other free parameter and the start states with θ_i held at a trial value, and the two

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // What a fit needs from its identification method: the residuals of the logs as a Ceres problem
 // over θ and the method's start states, and what the method knows about those residuals.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The start states of the multiple-shooting segments from the model itself, so that at the true
 // parameters the first cost is the noise floor.

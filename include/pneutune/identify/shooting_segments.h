@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The multiple-shooting segments of an output-error fit: each log cut into segments of about
 // FitOptions::segment_length, each segment with a start block of its own (scaled: x_j = s_j·unit_j),

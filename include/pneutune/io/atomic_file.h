@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Outputs are written to a temporary file beside the target and renamed over it only when
 // complete, so an interrupted run never leaves a half-written file or destroys the old one.

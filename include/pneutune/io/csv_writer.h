@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Fast CSV output at full precision (shortest round-trip digits, std::to_chars), written through
 // an AtomicFile so a failed run leaves no half file.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Errors in what the user gave us (files, flags, parameter values). The apps turn an InputError
 // into a one-line message on stderr and exit code 2; anything else is a bug (exit 3).

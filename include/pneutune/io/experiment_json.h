@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Experiment files: a flat JSON object, every key optional (defaults: Experiment, paper §5), unknown keys
 // rejected. Keys and units:

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // C99 header with a gain set for the DSP firmware (`pneutune-tune export`): an include guard,
 // one #define per constant with its unit and the paper's symbol in a comment, and the provenance

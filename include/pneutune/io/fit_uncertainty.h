@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The part of a plant file's "fit" section that other commands read back: the standard errors of
 // the fitted parameters and their correlation. One schema, written by `pneutune-identify fit`

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Gains files (README.md, "File formats"):
 // {"controller": "ppc-smc" | "pi-d" | "pdd2", "gains": {...}}, SI units.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Validating access to JSON parameter files (plant, gains, experiment). Every message names the
 // file and the dotted key and says what was expected and what was found.

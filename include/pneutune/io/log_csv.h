@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Step logs from the DSP (README.md, "File formats"): CSV with a header row, one row per sample.
 // Required columns t [s], u [V], y [m]; optional r [m], p [Pa]; other columns ignored. Logs in

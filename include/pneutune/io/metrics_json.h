@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Metrics files (README.md, "File formats"): settling_time_s, steady_state_error_m, mae_m,
 // itae_m_s2, max_abs_u_V, envelope_violated, plus settled, settling_band, settling_band_m, steady_window_s,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Fail fast on outputs: every output a command will write is checked before the work starts, so
 // a long fit or tuning run is never lost to a typo in --out.

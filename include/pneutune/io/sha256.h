@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // SHA-256 (FIPS 180-4) of files and strings, for provenance: fitted plant files, gains files and
 // exported headers record the digest of every input they were made from.

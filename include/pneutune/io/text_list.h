@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Comma lists and numbers in option texts ("±1mm,3mm", "settle=0.2,band=20um", "sigma2,Fc").
 

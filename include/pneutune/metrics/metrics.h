@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Closed-loop scores (paper §5, Table 3) on [t_step, t_end]: settling time (band stated),
 // steady-state error, MAE, ITAE (continuous, m·s², and the paper's per-sample sum in mm·s);

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // How a closed-loop run is scored: the settling band, the steady-state window and which position
 // (true or measured) the error is taken from. Read by the metrics; carried by an experiment.

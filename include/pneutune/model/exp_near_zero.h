@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // e^x for the friction's small exponents, inline.
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // LuGre friction with lubricant-film dynamics (paper eq. 13, Yanada-type film model).
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The pneumatic positioning stage of paper eq. (13): stage mass + servo valve + LuGre-film friction.
 

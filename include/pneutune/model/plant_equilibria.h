@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Equilibria of eq. (13) that a log or a run starts from: the stage at rest (bristles carrying
 // the net force, film squeezed) and in steady sliding (bristles and film at their fixed points

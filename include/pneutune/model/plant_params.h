@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Parameters of the pneumatic stage (paper eq. 13, Table 2). SI units throughout.
 // A plain struct templated on the scalar so identification can carry ceres::Jet parameters

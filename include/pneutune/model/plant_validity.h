@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The one check of what eq. (13) can run with. The plant-file reader turns a problem into an
 // error naming the file and key; the robust-tuning sampler redraws a plant that has one.

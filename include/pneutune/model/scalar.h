@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Scalar helpers shared by every model template. They work for double and for any
 // autodiff scalar with a value member `a` (ceres::Jet) without including Ceres here.

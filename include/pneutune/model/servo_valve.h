@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // First-order servo valve (paper eq. 13): T_air·p' = −p + K_air·u_eff.
 

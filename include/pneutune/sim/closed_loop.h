@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The closed loop: a discrete controller at the sample rate, seeing only the sampled noisy y,
 // commanding the true plant, which Simulator<double>::Advance steps over each sample with u

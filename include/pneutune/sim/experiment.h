@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // A closed-loop experiment (paper §5): sampling, duration, reference, sensor and valve
 // noise, seed, and how the run is scored. Defaults: 0.1 ms, 3 s, +1 mm step at 1 s, 1 µm RMS

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Seeded Gaussian noise whose stream is fixed by this file, not by the standard library: the
 // LVDT and valve noise of the closed loop (closed_loop.h), and so the shipped synthetic logs.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // One time step of the plant with the input held (zero-order hold).
 //

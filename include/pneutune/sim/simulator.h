@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The one place that steps time. Open-loop replay (identification) and the closed loop
 // (tuning, simulate) both advance the plant through Simulator::Advance.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Checkpoint files of a tuning run (--checkpoint FILE): the best point so far, the evaluation
 // count and the stage, written atomically (temp + rename) every N evaluations and at the end.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The tuning objective: a point of the decision space → gains → one closed-loop run per
 // scenario (in parallel on a thread pool) → the ITAE cost and the constraint values.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The paper's Table 3 comparison: several gain sets run on the same plant and experiment, scored
 // with the same metrics, tabulated (text, Markdown, CSV) and plotted with gnuplot (responses,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The tuner's decision variables: which gains are free, their bounds, and the map between the
 // optimizer's unit box [0, 1]^n and a full gain set.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The numeric gains of a ControllerSpec by key (the gains-file keys), so the tuner's
 // decision space can read and write any controller's gains the same way. Non-numeric settings

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // One tuning evaluation spread over MPI ranks (`mpirun -np N pneutune-tune optimize ...`).
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The MPI world as the tuner sees it. pneutune builds with MPI when CMake finds it (optional);
 // MPI is initialized only when the process was started by an MPI launcher (mpirun, mpiexec, srun

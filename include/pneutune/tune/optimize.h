@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Two-stage derivative-free minimization with NLopt: a global stage (GN_CRS2_LM, GN_ISRES,
 // GN_DIRECT_L, GN_MLSL_LDS + local, ...) and a local polish (LN_BOBYQA, LN_SBPLX, LN_COBYLA, ...)

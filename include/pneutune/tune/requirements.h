@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Step-response requirements in a control engineer's words, e.g. "settle=0.2,band=20um,overshoot=5%":
 //   settle     settling time into the band after each scenario step [s] (suffix s or ms)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Tuning scenarios: the closed-loop runs one objective evaluation sums (or takes the worst of).
 // A scenario is a reference step (amplitude and sign), an LVDT noise seed and a plant. Plants are

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Rounding to significant decimal digits, used where the tuner must not see digits the problem
 // does not determine (the cost the search sees, the plant it tunes on).

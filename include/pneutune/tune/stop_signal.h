@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Cooperative stop for long tuning runs: SIGINT/SIGTERM set a flag that the optimizer checks
 // before every objective evaluation (then nlopt_force_stop), so the best-so-far is written and

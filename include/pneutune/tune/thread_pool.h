@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // A fixed pool of worker threads for evaluating tuning scenarios in parallel. The result of a
 // parallel loop never depends on the thread count: each index writes its own slot and the

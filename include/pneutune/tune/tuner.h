@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The tuner: decision space + scenarios + closed-loop objective + two-stage NLopt run, for any of
 // the three controllers (so PPC-SMC, PI-D and PDD2 are tuned alike and compared fairly), with

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // MPI tuning throughput: one PPC-SMC evaluation (the default ±1/±3 mm scenarios on the default
 // 3 s experiment) spread over the ranks, and the cost of one round alone (broadcast of the gains +
 // gather of the metrics records, with scenario runs that do nothing) for 4 and for 204 scenarios

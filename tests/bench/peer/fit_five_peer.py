@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: MIT
 """A plain Python peer for BM_FitFiveFromPlus30 (tests/bench/fit_bench.cpp).
 
 Fits sigma2, Fc, Fs (carried as dF = Fs - Fc), T_air and K_air from +30 % on the three closed-loop

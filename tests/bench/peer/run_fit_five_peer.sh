@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
 # One run of the identification peer comparison: pneutune's BM_FitFiveFromPlus30/1 (one thread)
 # writes its three logs and fits them, then the scipy/numba peer (fit_five_peer.py) fits the same
 # logs; prints both fit times, both worst relative errors and the ratio peer/pneutune.
