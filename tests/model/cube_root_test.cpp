@@ -1,6 +1,6 @@
-// CubeRoot against the C library's cube root (the same algorithm: equal bit for bit on glibc)
-// and against the long-double cube root (within one ulp anywhere), and its Jet derivative
-// against ceres::Jet's cbrt.
+// SPDX-License-Identifier: MIT
+// CubeRoot against the long-double cube root (within one ulp anywhere), its polynomial against
+// the Chebyshev interpolant recomputed here, and its Jet derivative against the exact one.
 
 #include "pneutune/model/cube_root.h"
 
@@ -10,19 +10,14 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <iomanip>
+#include <iterator>
 #include <limits>
 #include <random>
 #include <vector>
 
 namespace pneutune {
 namespace {
-
-// glibc up to 2.40 computes cbrt with the algorithm CubeRoot copies (later versions may not).
-#if defined(__GLIBC__) && __GLIBC__ == 2 && __GLIBC_MINOR__ <= 40
-constexpr bool kLibraryIsGlibcCbrt = true;
-#else
-constexpr bool kLibraryIsGlibcCbrt = false;
-#endif
 
 // Positive normal doubles with uniformly random bits (every exponent equally likely), then the
 // range the film model feeds it, (|v|/vb)² for 1e-9 m/s ≤ |v| ≤ vb = 5 mm/s.
@@ -45,21 +40,70 @@ std::vector<double> Arguments() {
   return xs;
 }
 
-TEST(CubeRoot, EqualsGlibcCbrtBitForBit) {
-  if (!kLibraryIsGlibcCbrt) GTEST_SKIP() << "holds for glibc's cube root up to 2.40; this C library differs";
-  int differ = 0;
-  for (double x : Arguments()) {
-    if (std::bit_cast<std::uint64_t>(CubeRoot(x)) != std::bit_cast<std::uint64_t>(std::cbrt(x))) ++differ;
+// The header's coefficients are the degree-5 Chebyshev interpolant of ∛m on [1, 2]: interpolate
+// at the 6 Chebyshev nodes, convert Σ a_j·T_j(2m − 3) to powers of m, all in long double. The
+// conversion multiplies by up to 3^5 = 243 with alternating signs, so the long-double result
+// carries ~243·6 ulp(long double) ≈ 1.5e-16 of absolute error; compared after rounding to double,
+// each coefficient must agree within that plus half an ulp of the coefficient.
+std::vector<long double> ChebyshevCubeRootInterpolant(int degree) {
+  const int n = degree + 1;
+  const long double pi = 3.141592653589793238462643383279502884L;
+  std::vector<long double> a(n, 0.0L);  // Chebyshev coefficients in t = 2m − 3 ∈ [−1, 1]
+  for (int j = 0; j < n; ++j) {
+    for (int k = 0; k < n; ++k) {
+      const long double theta = pi * (k + 0.5L) / n;
+      a[j] += std::cbrt(1.5L + 0.5L * std::cos(theta)) * std::cos(j * theta);
+    }
+    a[j] *= (j == 0 ? 1.0L : 2.0L) / n;
   }
-  EXPECT_EQ(differ, 0);
+  std::vector<std::vector<long double>> T(n, std::vector<long double>(n, 0.0L));  // T_j in powers of t
+  T[0][0] = 1.0L;
+  if (n > 1) T[1][1] = 1.0L;
+  for (int j = 2; j < n; ++j) {
+    for (int i = 0; i < n; ++i) T[j][i] = 2.0L * (i > 0 ? T[j - 1][i - 1] : 0.0L) - T[j - 2][i];
+  }
+  std::vector<long double> in_t(n, 0.0L), in_m(n, 0.0L);
+  for (int j = 0; j < n; ++j) {
+    for (int i = 0; i < n; ++i) in_t[i] += a[j] * T[j][i];
+  }
+  for (int i = 0; i < n; ++i) {  // (2m − 3)^i = Σ_k C(i,k)·2^k·(−3)^(i−k)·m^k
+    long double binom = 1.0L;
+    for (int k = 0; k <= i; ++k) {
+      in_m[k] += in_t[i] * binom * std::pow(2.0L, k) * std::pow(-3.0L, i - k);
+      binom = binom * (i - k) / (k + 1);
+    }
+  }
+  return in_m;
 }
 
-// glibc lists its double cbrt as within 4 ulp on x86-64 (libm-test-ulps; 3.2 ulp is the worst of
-// these arguments). The exact cube root is taken in long double (64-bit mantissa on x86, 11 bits
+TEST(CubeRoot, PolynomialIsTheChebyshevInterpolant) {
+  const std::vector<long double> c = ChebyshevCubeRootInterpolant(5);
+  ASSERT_EQ(c.size(), std::size(kCubeRootPolynomial));
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    const double mine = kCubeRootPolynomial[i];
+    const double half_ulp = 0.5 * (std::nextafter(std::fabs(mine), INFINITY) - std::fabs(mine));
+    EXPECT_NEAR(mine, static_cast<double>(c[i]), half_ulp + 1.5e-16)
+        << "c" << i << " recomputed: " << std::setprecision(17) << static_cast<double>(c[i]);
+  }
+  // The interpolant's own error is what the Halley step must absorb: 1.8e-6 relative.
+  double worst = 0.0;
+  for (int k = 0; k <= 10000; ++k) {
+    const long double m = 1.0L + k / 10000.0L;
+    long double p = 0.0L;
+    for (std::size_t i = c.size(); i-- > 0;) p = p * m + c[i];
+    worst = std::max(worst, static_cast<double>(std::fabs(p / std::cbrt(m) - 1.0L)));
+  }
+  EXPECT_LT(worst, 2e-6);
+  EXPECT_GT(worst, 1e-6);  // and the check is live: a lower degree or a typo would move it
+}
+
+// One Halley step from 1.8e-6 leaves ~(1.8e-6)³ = 6e-18 of truncation; the step's own rounding is
+// ~0.5 ulp in the final subtraction plus a third of y0³'s ≤ 1.5 ulp, so within 1 ulp overall
+// (0.95 measured). The exact cube root is taken in long double (64-bit mantissa on x86, 11 bits
 // beyond double); where long double is double, its own rounding adds 1 ulp to the bound.
-TEST(CubeRoot, WithinFourUlpOfTheExactCubeRoot) {
+TEST(CubeRoot, WithinOneUlpOfTheExactCubeRoot) {
   const bool extended = std::numeric_limits<long double>::digits > std::numeric_limits<double>::digits;
-  const double bound = extended ? 4.0 : 5.0;
+  const double bound = extended ? 1.0 : 2.0;
   double worst = 0.0;
   for (double x : Arguments()) {
     const long double exact = std::cbrt(static_cast<long double>(x));
@@ -91,12 +135,6 @@ TEST(CubeRoot, JetValueAndDerivative) {
     const double exact = 1.0 / (3.0 * std::pow(static_cast<long double>(a), 2.0L / 3.0L));
     EXPECT_NEAR(mine.v[0], exact, 4e-16 * exact) << a;
     EXPECT_EQ(mine.v[1], -2.5 * mine.v[0]) << a;
-    if (kLibraryIsGlibcCbrt) {  // then a fit's Jets carry exactly what ceres::cbrt gave them
-      const Jet ceres_cbrt = ceres::cbrt(x);
-      EXPECT_EQ(mine.a, ceres_cbrt.a) << a;
-      EXPECT_EQ(mine.v[0], ceres_cbrt.v[0]) << a;
-      EXPECT_EQ(mine.v[1], ceres_cbrt.v[1]) << a;
-    }
   }
 }
 
