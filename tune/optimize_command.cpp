@@ -309,6 +309,8 @@ void RunOptimize(const OptimizeArgs& a) {
     };
     o.optimizer.progress_interval_s = a.progress_interval;
   }
+  // A resumed run says so at once, quiet or not: its result depends on a file the user may forget.
+  o.notify = [](const std::string& m) { std::fprintf(stderr, "optimize: %s\n", m.c_str()); };
 
   tune::ClearStop();
   tune::InstallStopSignalHandlers();
@@ -384,8 +386,10 @@ void AddOptimizeCommand(CLI::App& app) {
       "with "
       "box:20x6 and the default steps).\n"
       "Ctrl-C / SIGTERM: stops, writes the best gains so far to --out (tuning.interrupted = true) and the "
-      "checkpoint, exit code 130 / 143. --checkpoint FILE resumes a stopped run from its best point (local "
-      "stage).\n"
+      "checkpoint, exit code 130 / 143. --checkpoint FILE resumes a stopped run where it stopped (the same "
+      "stage, replaying the recorded evaluations: the result is the uninterrupted run's); a checkpoint of "
+      "another run (plant, experiment, scenarios, gains, budget...) is refused (exit 2) naming the first "
+      "field that differs.\n"
       "Example: pneutune-tune optimize --plant data/plants/paper-table2.json --controller ppc-smc --out "
       "tuned.json "
       "--budget fast");

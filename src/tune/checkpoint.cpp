@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
 #include "pneutune/tune/checkpoint.h"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 
@@ -11,7 +13,62 @@
 namespace pneutune::tune {
 namespace {
 constexpr const char* kFormat = "pneutune-tune checkpoint";
-constexpr int kFormatVersion = 1;
+constexpr int kFormatVersion = 2;  // 2: problem and journal (1 had neither and cannot be resumed)
+
+std::string Cut(const nlohmann::json& v) {
+  std::string s = v.dump();
+  return s.size() <= 80 ? s : s.substr(0, 77) + "...";
+}
+
+std::string Join(const std::string& path, const std::string& key) {
+  return path.empty() ? key : path + "." + key;
+}
+
+std::string Diff(const nlohmann::json& a, const nlohmann::json& b, const std::string& path,
+                 const std::string& an, const std::string& bn) {
+  const std::string at = path.empty() ? "(top level)" : path;
+  if (a.is_object() && b.is_object()) {
+    // nlohmann's objects iterate their keys sorted, so "first" is alphabetical and stable.
+    for (auto it = a.begin(); it != a.end(); ++it) {
+      if (!b.contains(it.key()))
+        return Join(path, it.key()) + ": " + Cut(it.value()) + " in " + an + ", missing in " + bn;
+      const std::string d = Diff(it.value(), b.at(it.key()), Join(path, it.key()), an, bn);
+      if (!d.empty()) return d;
+    }
+    for (auto it = b.begin(); it != b.end(); ++it) {
+      if (!a.contains(it.key()))
+        return Join(path, it.key()) + ": missing in " + an + ", " + Cut(it.value()) + " in " + bn;
+    }
+    return "";
+  }
+  if (a.is_array() && b.is_array()) {
+    for (std::size_t i = 0; i < std::min(a.size(), b.size()); ++i) {
+      const std::string d = Diff(a[i], b[i], path + "[" + std::to_string(i) + "]", an, bn);
+      if (!d.empty()) return d;
+    }
+    if (a.size() != b.size()) {
+      return at + ": " + std::to_string(a.size()) + " entries in " + an + ", " + std::to_string(b.size()) +
+             " in " + bn;
+    }
+    return "";
+  }
+  if (a == b) return "";
+  return at + ": " + Cut(a) + " in " + an + ", " + Cut(b) + " in " + bn;
+}
+
+nlohmann::json EvaluationJson(const JournalEntry& e) {
+  return nlohmann::json::array({e.x, e.eval.cost, e.eval.constraints, e.eval.tie_keys});
+}
+
+std::vector<double> Numbers(const nlohmann::json& v, const std::string& where, JsonObjectReader& r) {
+  if (!v.is_array()) r.Fail(where, "an array of numbers", Cut(v));
+  std::vector<double> out;
+  for (const auto& x : v) {
+    if (!x.is_number() || !std::isfinite(x.get<double>())) r.Fail(where, "finite numbers", Cut(x));
+    out.push_back(x.get<double>());
+  }
+  return out;
+}
 }  // namespace
 
 std::string Fingerprint(const std::string& text) {
@@ -30,6 +87,7 @@ void WriteCheckpoint(const std::string& path, const Checkpoint& c) {
   j["format"] = kFormat;
   j["format_version"] = kFormatVersion;
   j["fingerprint"] = c.fingerprint;
+  j["problem"] = c.problem;
   j["stage"] = c.state.stage;
   j["evaluations"] = c.state.evaluations;
   j["best_x"] = c.state.best_x;
@@ -37,6 +95,9 @@ void WriteCheckpoint(const std::string& path, const Checkpoint& c) {
   j["best_penalized"] = c.state.best_penalized;
   j["best_feasible"] = c.state.best_feasible;
   j["info"] = c.info;
+  nlohmann::json journal = nlohmann::json::array();
+  for (const JournalEntry& e : c.state.journal) journal.push_back(EvaluationJson(e));
+  j["journal"] = std::move(journal);  // last: the file reads top-down as a summary, then the data
   WriteFileAtomic(path, DumpJson(j));
 }
 
@@ -50,9 +111,16 @@ Checkpoint ReadCheckpoint(const std::string& path) {
   if (version != kFormatVersion)
     r.Fail("format_version", std::to_string(kFormatVersion), FormatDouble(version));
   c.fingerprint = r.String("fingerprint");
+  r.Allow("problem");
+  if (!r.Has("problem") || !j.at("problem").is_object()) {
+    r.Fail("problem", "an object (the run the checkpoint belongs to)",
+           r.Has("problem") ? Cut(j.at("problem")) : "nothing");
+  }
+  c.problem = j.at("problem");
   c.state.stage = r.String("stage");
-  if (c.state.stage != "global" && c.state.stage != "local" && c.state.stage != "done") {
-    r.Fail("stage", "global, local or done", "'" + c.state.stage + "'");
+  if (c.state.stage != "start" && c.state.stage != "global" && c.state.stage != "local" &&
+      c.state.stage != "done") {
+    r.Fail("stage", "start, global, local or done", "'" + c.state.stage + "'");
   }
   const double evals = r.Number("evaluations");
   if (!(evals >= 0) || evals != static_cast<double>(static_cast<std::size_t>(evals))) {
@@ -74,8 +142,38 @@ Checkpoint ReadCheckpoint(const std::string& path) {
   c.state.best_feasible = r.Bool("best_feasible", false);
   if (r.Has("info")) c.info = j.at("info");
   r.Allow("info");
+  r.Allow("journal");
+  if (!r.Has("journal") || !j.at("journal").is_array())
+    r.Fail("journal", "an array of evaluations", "nothing");
+  const nlohmann::json& journal = j.at("journal");
+  for (std::size_t i = 0; i < journal.size(); ++i) {
+    const std::string where = "journal[" + std::to_string(i) + "]";
+    const nlohmann::json& e = journal[i];
+    if (!e.is_array() || e.size() != 4 || !e[1].is_number()) {
+      r.Fail(where, "[x, cost, constraints, tie keys]", Cut(e));
+    }
+    JournalEntry entry;
+    entry.x = Numbers(e[0], where + "[0]", r);
+    if (entry.x.size() != c.state.best_x.size()) {
+      r.Fail(where + "[0]", std::to_string(c.state.best_x.size()) + " values (as best_x)",
+             std::to_string(entry.x.size()));
+    }
+    entry.eval.cost = e[1].get<double>();
+    entry.eval.constraints = Numbers(e[2], where + "[2]", r);
+    entry.eval.tie_keys = Numbers(e[3], where + "[3]", r);
+    c.state.journal.push_back(std::move(entry));
+  }
+  if (c.state.journal.size() != c.state.evaluations) {
+    r.Fail("journal", std::to_string(c.state.evaluations) + " evaluations (as 'evaluations' says)",
+           std::to_string(c.state.journal.size()));
+  }
   r.Finish();
   return c;
+}
+
+std::string FirstDifference(const nlohmann::json& a, const nlohmann::json& b, const std::string& a_name,
+                            const std::string& b_name) {
+  return Diff(a, b, "", a_name, b_name);
 }
 
 }  // namespace pneutune::tune

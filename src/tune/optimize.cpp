@@ -112,18 +112,9 @@ class OptimizationRun {
   bool interrupted() const { return interrupted_; }
   std::exception_ptr error() const { return error_; }
 
-  void Resume(const CheckpointState& s) {
-    evaluations_ = s.evaluations;
-    // The resumed point is re-evaluated by the local stage's first call; seed the best with it
-    // so an interruption before that still returns it.
-    best_x_ = s.best_x;
-    best_.cost = s.best_cost;
-    best_.constraints.assign(problem_.num_constraints, s.best_feasible ? 0.0 : 1.0);
-    best_penalized_ = s.best_penalized;
-    best_feasible_ = s.best_feasible;
-    best_valid_ = true;
-    placeholder_ = true;
-  }
+  // Answers the first evaluations from a checkpoint's journal (see OptimizeOptions::resume).
+  void Resume(const CheckpointState& s) { replay_ = &s.journal; }
+  std::size_t replayed() const { return replay_pos_; }
 
   bool has_best() const { return best_valid_; }
   const std::vector<double>& best_x() const { return best_x_; }
@@ -137,6 +128,7 @@ class OptimizationRun {
   CheckpointState State(const std::string& stage) const {
     CheckpointState s;
     s.stage = stage;
+    s.journal = journal_;
     s.evaluations = evaluations_;
     s.best_x = best_x_;
     s.best_cost = best_.cost;
@@ -182,33 +174,52 @@ class OptimizationRun {
       return nullptr;
     }
     last_x_.assign(x, x + n);
-    try {
-      last_ = problem_.objective(last_x_);
-    } catch (const EvaluationStopped&) {
-      have_last_ = false;  // last_x_ no longer matches last_
-      interrupted_ = true;
-      if (opt_) nlopt_force_stop(opt_);
-      return nullptr;
-    } catch (...) {
-      error_ = std::current_exception();
-      if (opt_) nlopt_force_stop(opt_);
-      return nullptr;
+    const bool replaying = replay_ && replay_pos_ < replay_->size();
+    if (replaying) {
+      const JournalEntry& rec = (*replay_)[replay_pos_];
+      if (rec.x != last_x_ || rec.eval.constraints.size() != problem_.num_constraints) {
+        // Same problem, same seed, same answers: NLopt must ask for the same points. It did not,
+        // so the journal is not this run's (or the NLopt library changed).
+        error_ = std::make_exception_ptr(InputError(
+            "checkpoint: evaluation " + std::to_string(replay_pos_ + 1) +
+            " of this run asks for another point than the checkpoint recorded: it was written by another "
+            "run (or another NLopt version); delete it or resume with --no-resume"));
+        have_last_ = false;
+        if (opt_) nlopt_force_stop(opt_);
+        return nullptr;
+      }
+      last_ = rec.eval;  // already rounded as below
+      ++replay_pos_;
+    } else {
+      try {
+        last_ = problem_.objective(last_x_);
+      } catch (const EvaluationStopped&) {
+        have_last_ = false;  // last_x_ no longer matches last_
+        interrupted_ = true;
+        if (opt_) nlopt_force_stop(opt_);
+        return nullptr;
+      } catch (...) {
+        error_ = std::current_exception();
+        if (opt_) nlopt_force_stop(opt_);
+        return nullptr;
+      }
+      last_.cost = RoundToSignificantDigits(Sanitize(last_.cost), options_.cost_digits);
+      last_.constraints.resize(problem_.num_constraints, 0.0);
+      for (double& g : last_.constraints) g = RoundUp(Sanitize(g), options_.constraint_resolution);
+      for (double& k : last_.tie_keys) k = RoundToSignificantDigits(Sanitize(k), options_.cost_digits);
+      ++call_evals_;
     }
-    last_.cost = RoundToSignificantDigits(Sanitize(last_.cost), options_.cost_digits);
-    last_.constraints.resize(problem_.num_constraints, 0.0);
-    for (double& g : last_.constraints) g = RoundUp(Sanitize(g), options_.constraint_resolution);
-    for (double& k : last_.tie_keys) k = RoundToSignificantDigits(Sanitize(k), options_.cost_digits);
+    journal_.push_back({last_x_, last_});
     have_last_ = true;
     ++evaluations_;
     ++stage_evals_;
-    ++call_evals_;
 
     const bool feasible = Feasible(last_);
     const double pen = Penalized(last_);
     if (feasible) visited_.push_back({last_x_, last_});
     // Feasible points beat infeasible ones; among equals the lower (penalized) cost wins.
     const bool better =
-        !best_valid_ || (placeholder_ && last_x_ == best_x_) || (feasible && !best_feasible_) ||
+        !best_valid_ || (feasible && !best_feasible_) ||
         (feasible == best_feasible_ && (feasible ? last_.cost < best_.cost : pen < best_penalized_));
     if (better) {
       best_valid_ = true;
@@ -216,10 +227,10 @@ class OptimizationRun {
       best_ = last_;
       best_penalized_ = pen;
       best_feasible_ = feasible;
-      placeholder_ = false;
     }
 
-    if (options_.checkpoint && options_.checkpoint_every > 0 &&
+    // A replayed evaluation's checkpoint is already on disk.
+    if (!replaying && options_.checkpoint && options_.checkpoint_every > 0 &&
         evaluations_ % options_.checkpoint_every == 0) {
       options_.checkpoint(State(stage_));
     }
@@ -246,7 +257,9 @@ class OptimizationRun {
   Evaluation best_;
   double best_penalized_ = 0.0;
   bool interrupted_ = false;
-  bool placeholder_ = false;  // best_ holds a resumed checkpoint, not an evaluation yet
+  const std::vector<JournalEntry>* replay_ = nullptr;  // a resumed checkpoint's journal
+  std::size_t replay_pos_ = 0;
+  std::vector<JournalEntry> journal_;  // every evaluation so far, for checkpoints
   std::exception_ptr error_;
   std::vector<Visited> visited_;  // feasible evaluations, in order
 };
@@ -490,13 +503,13 @@ OptimizeResult Optimize(const Problem& problem, const OptimizeOptions& options) 
 
   if (options.resume) {
     runner.Resume(*options.resume);
-    x = options.resume->best_x;
     result.resumed = true;
-  } else if (options.evaluate_start) {
+  }
+  if (options.evaluate_start) {
     runner.EvaluateOutside(x);
     if (runner.error()) std::rethrow_exception(runner.error());
   }
-  if (!options.resume && options.global_algorithm != "none" && !runner.interrupted()) {
+  if (options.global_algorithm != "none" && !runner.interrupted()) {
     run("global", options.global_algorithm, options.global_evals, options.seed);
   }
   if (options.local_algorithm != "none" && !runner.interrupted() && !out_of_time()) {
@@ -510,6 +523,7 @@ OptimizeResult Optimize(const Problem& problem, const OptimizeOptions& options) 
   result.penalized = runner.best_penalized();
   result.feasible = runner.best_feasible();
   result.evaluations = runner.evaluations();
+  result.replayed = runner.replayed();
   result.elapsed_s = runner.Elapsed();
   ResolveFlatOptimum(runner, options, result);
   if (options.checkpoint) options.checkpoint(runner.State(result.interrupted ? runner.stage() : "done"));

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "pneutune/io/error.h"
+#include "pneutune/io/experiment_json.h"
 #include "pneutune/io/fit_uncertainty.h"
 #include "pneutune/io/json_fields.h"
 #include "pneutune/tune/checkpoint.h"
@@ -39,17 +40,6 @@ nlohmann::json GainsJson(const ControllerSpec& spec) {
   nlohmann::json j = nlohmann::json::object();
   for (const auto& [k, v] : NumericGains(spec)) j[k] = v;
   return j;
-}
-
-nlohmann::json ExperimentJson(const Experiment& e) {
-  return {{"dt_s", e.dt},
-          {"duration_s", e.duration},
-          {"step_time_s", e.step_time},
-          {"lvdt_noise_rms_m", e.lvdt_noise_rms},
-          {"lvdt_quantization_m", e.lvdt_quantization},
-          {"valve_noise_rms_V", e.valve_noise_rms},
-          {"settling_band", e.metrics.settling_band},
-          {"steady_window_s", e.metrics.steady_window}};
 }
 
 nlohmann::json ObjectiveJson(const ObjectiveOptions& o) {
@@ -114,24 +104,41 @@ std::string PlantText(const PlantParams<double>& p) {
   return out;
 }
 
-std::string ProblemText(const DecisionSpace& space, const ScenarioSet& set, const TuneOptions& o,
-                        const PlantParams<double>& plant, const PlantParams<double>& model) {
+// Everything that decides the run's evaluations, for the checkpoint: a checkpoint written for
+// another problem is refused naming the first field that differs. The wall-time budget is left
+// out (it changes where a run stops, not what it evaluates).
+nlohmann::json ProblemJson(const std::string& controller, const ControllerSpec& base,
+                           const DecisionSpace& space, const ScenarioSet& set, const Experiment& experiment,
+                           const TuneOptions& o, const PlantParams<double>& plant,
+                           const PlantParams<double>& model) {
   nlohmann::json j;
+  j["controller"] = controller;
+  j["start_gains"] = GainsJson(base);
   j["space"] = space.Describe();
   j["scenarios"] = set.ToJson();
-  j["experiment"] = ExperimentJson(o.experiment);
+  j["experiment"] = ExperimentToJson(experiment);
   j["objective"] = ObjectiveJson(o.objective);
   nlohmann::json opt = OptimizerJson(o.optimizer);
   opt.erase("max_time_s");
+  opt["evaluate_start"] = o.optimizer.evaluate_start;
   j["optimizer"] = opt;
-  std::vector<double> p, m;
+  nlohmann::json p = nlohmann::json::object(), m = nlohmann::json::object();
   for (std::size_t i = 0; i < kNumPlantParams; ++i) {
-    p.push_back(PlantParamRef(plant, i));
-    m.push_back(PlantParamRef(model, i));
+    const std::string key(kPlantParamNames[i].key);
+    p[key] = PlantParamRef(plant, i);
+    m[key] = PlantParamRef(model, i);
   }
   j["plant"] = p;
   j["model"] = m;
-  return j.dump();
+  nlohmann::json sp = nlohmann::json::array();
+  for (const auto& sc : set.plants) {
+    nlohmann::json one = nlohmann::json::object();
+    for (std::size_t i = 0; i < kNumPlantParams; ++i)
+      one[std::string(kPlantParamNames[i].key)] = PlantParamRef(sc, i);
+    sp.push_back(std::move(one));
+  }
+  j["scenario_plants"] = sp;
+  return j;
 }
 
 // How flat the optimum is and how the tie was broken: per variable, the range of values among
@@ -316,31 +323,40 @@ TuneResult Tune(const PlantParams<double>& plant, const PlantParams<double>& mod
 
   OptimizeOptions opt = options.optimizer;
   opt.penalty_weight = objective.penalty_weight();
-  r.fingerprint = Fingerprint(ProblemText(r.space, r.scenarios, options, resolved_plant, resolved_model));
+  const nlohmann::json problem_json = ProblemJson(controller, options.base, r.space, r.scenarios, experiment,
+                                                  options, resolved_plant, resolved_model);
+  r.fingerprint = Fingerprint(problem_json.dump());
+  r.experiment = experiment;
   if (!options.checkpoint_path.empty()) {
     if (options.resume && std::filesystem::exists(options.checkpoint_path)) {
-      const Checkpoint c = ReadCheckpoint(options.checkpoint_path);
-      if (c.fingerprint != r.fingerprint) {
-        throw InputError(
-            options.checkpoint_path + ": fingerprint: expected " + r.fingerprint + " (this problem), got " +
-            c.fingerprint +
-            ": the checkpoint was written for other options, plant or scenarios; delete it or use "
-            "another checkpoint file");
+      Checkpoint c = ReadCheckpoint(options.checkpoint_path);
+      const std::string diff = FirstDifference(c.problem, problem_json, "the checkpoint", "this run");
+      if (!diff.empty()) {
+        throw InputError(options.checkpoint_path + ": written for another run: problem." + diff +
+                         ". Delete it, give another --checkpoint, or --no-resume to overwrite it");
       }
       if (c.state.best_x.size() != r.space.size()) {
         throw InputError(options.checkpoint_path + ": best_x: expected " + std::to_string(r.space.size()) +
                          " values, got " + std::to_string(c.state.best_x.size()));
       }
-      opt.resume = c.state;
+      r.resumed_from = c.state.stage;
+      r.resumed_at = c.state.evaluations;
+      if (options.notify) {
+        options.notify("resuming " + options.checkpoint_path + ": stopped in the " + c.state.stage +
+                       " stage after " + std::to_string(c.state.evaluations) + " evaluations (best cost " +
+                       FormatDouble(c.state.best_cost) + "); replaying them, then continuing that stage");
+      }
+      opt.resume = std::move(c.state);
     }
     const std::string path = options.checkpoint_path;
     const std::string fp = r.fingerprint;
     const DecisionSpace& space = r.space;
     const ControllerSpec base = options.base;
     const std::uint64_t seed = opt.seed;
-    opt.checkpoint = [path, fp, &space, base, seed, controller](const CheckpointState& s) {
+    opt.checkpoint = [path, fp, problem_json, &space, base, seed, controller](const CheckpointState& s) {
       Checkpoint c;
       c.fingerprint = fp;
+      c.problem = problem_json;
       c.state = s;
       c.info = {{"controller", controller},
                 {"seed", seed},
@@ -401,7 +417,7 @@ nlohmann::json TuningSection(const TuneResult& r, const TuneOptions& options, co
     sc["plant_seed"] = options.scenarios.variation.seed;
   }
   t["scenarios"] = sc;
-  t["experiment"] = ExperimentJson(options.experiment);
+  t["experiment"] = ExperimentToJson(r.experiment);
   t["optimizer"] = OptimizerJson(options.optimizer);
   t["seed"] = options.optimizer.seed;
   t["evaluations"] = r.optimization.evaluations;
@@ -417,6 +433,12 @@ nlohmann::json TuningSection(const TuneResult& r, const TuneOptions& options, co
   t["stages"] = stages;
   t["interrupted"] = r.optimization.interrupted;
   t["resumed"] = r.optimization.resumed;
+  if (r.optimization.resumed) {
+    t["resumed_from"] = {{"stage", r.resumed_from},
+                         {"evaluations", r.resumed_at},
+                         {"replayed", r.optimization.replayed},
+                         {"checkpoint", options.checkpoint_path}};
+  }
   t["best_cost"] = r.best_detail.eval.cost;
   t["feasible"] = r.optimization.feasible;
   t["start_cost"] = r.start_detail.eval.cost;

@@ -14,7 +14,7 @@ set(plant "${SRC}/data/plants/paper-table2.json")
 file(SHA256 "${plant}" before)
 set(base optimize --plant "${plant}" --out "${WORK}/out.json" --duration 0.6 --step-time 0.2 --steady-window 0.1 --global-evals 5
     --local-evals 5 --quiet)
-file(WRITE "${WORK}/ckpt-other.json" "{\"format\": \"pneutune-tune checkpoint\", \"format_version\": 1, \"fingerprint\": \"0000000000000000\", \"stage\": \"global\", \"evaluations\": 3, \"best_x\": [0.5,0.5,0.5,0.5,0.5,0.5,0.5], \"best_cost\": 1, \"best_penalized\": 1}")
+file(WRITE "${WORK}/ckpt-other.json" "{\"format\": \"pneutune-tune checkpoint\", \"format_version\": 2, \"fingerprint\": \"0000000000000000\", \"problem\": {\"controller\": \"pi-d\"}, \"stage\": \"global\", \"evaluations\": 1, \"best_x\": [0.5,0.5,0.5,0.5,0.5,0.5,0.5], \"best_cost\": 1, \"best_penalized\": 1, \"journal\": [[[0.5,0.5,0.5,0.5,0.5,0.5,0.5], 1, [], []]]}")
 
 set(cases
   "--controller|lqr|expected ppc-smc, pi-d or pdd2"
@@ -30,7 +30,7 @@ set(cases
   "--aggregate|mean|--aggregate"
   "--budget|huge|--budget"
   "--constraints|nlopt|does not support inequality constraints"
-  "--checkpoint|${WORK}/ckpt-other.json|fingerprint"
+  "--checkpoint|${WORK}/ckpt-other.json|ckpt-other.json: written for another run: problem.controller: \"pi-d\" in the checkpoint, \"ppc-smc\" in this run"
   "--out|${plant}|")
 set(failures "")
 foreach(c IN LISTS cases)

@@ -262,7 +262,7 @@ TEST(OptimizeTest, EvaluationStoppedMidwayDoesNotCount) {
   EXPECT_TRUE(std::isfinite(r.best.cost));
 }
 
-TEST(OptimizeTest, CheckpointEveryNAndResumeStartsLocalStageFromBest) {
+TEST(OptimizeTest, CheckpointEveryNAndResumeReplaysTheJournalToTheUninterruptedResult) {
   OptimizeOptions o;
   o.global_evals = 120;
   o.local_evals = 300;
@@ -273,28 +273,41 @@ TEST(OptimizeTest, CheckpointEveryNAndResumeStartsLocalStageFromBest) {
   ASSERT_GE(states.size(), 3u);
   EXPECT_EQ(states[0].evaluations, 50u);
   EXPECT_EQ(states[0].stage, "global");
+  EXPECT_EQ(states[0].journal.size(), 50u);
   EXPECT_EQ(states.back().stage, "done");
+  EXPECT_EQ(states.back().journal.size(), full.evaluations);
 
-  // Resume from the checkpoint written at 100 evaluations (still in the global stage).
+  // Resume from the checkpoint written at 100 evaluations (still in the global stage): the first
+  // 100 come from the journal, the objective is asked only for the rest, and the run ends where the
+  // uninterrupted one did, to the last bit.
   OptimizeOptions resumed = o;
   resumed.checkpoint = nullptr;
   resumed.resume = states[1];
-  int first_call = 0;
-  std::vector<double> first_x;
+  std::size_t calls = 0;
   Problem p = Quadratic();
   const Objective inner = p.objective;
   p.objective = [&](const std::vector<double>& x) {
-    if (first_call++ == 0) first_x = x;
+    ++calls;
     return inner(x);
   };
   const OptimizeResult r = Optimize(p, resumed);
   EXPECT_TRUE(r.resumed);
-  ASSERT_EQ(r.stages.size(), 1u);
-  EXPECT_EQ(r.stages[0].name, "local");
-  EXPECT_EQ(first_x, states[1].best_x);  // the local stage starts at the checkpointed best
-  EXPECT_EQ(r.evaluations, 100u + r.stages[0].evaluations);
-  EXPECT_NEAR(r.best.cost, 0.25, 1e-9);  // and still converges (BOBYQA, as above)
-  EXPECT_NEAR(full.best.cost, 0.25, 1e-9);
+  EXPECT_EQ(r.replayed, 100u);
+  ASSERT_EQ(r.stages.size(), full.stages.size());
+  EXPECT_EQ(r.stages[0].name, "global");
+  for (std::size_t i = 0; i < r.stages.size(); ++i) {
+    EXPECT_EQ(r.stages[i].evaluations, full.stages[i].evaluations) << i;
+    EXPECT_EQ(r.stages[i].status, full.stages[i].status) << i;
+  }
+  EXPECT_EQ(r.evaluations, full.evaluations);
+  EXPECT_EQ(calls, full.evaluations - 100u);
+  EXPECT_EQ(r.x, full.x);
+  EXPECT_EQ(r.best.cost, full.best.cost);
+
+  // A journal that is not this problem's (another start point) is refused, not followed.
+  OptimizeOptions foreign = resumed;
+  foreign.resume->journal[0].x[0] = std::nextafter(foreign.resume->journal[0].x[0], 2.0);
+  EXPECT_THROW(Optimize(Quadratic(), foreign), InputError);
 }
 
 TEST(OptimizeTest, TimeBudgetStopsTheRun) {

@@ -114,17 +114,41 @@ TEST(TunerTest, InterruptedRunResumesFromItsCheckpoint) {
   ASSERT_TRUE(std::filesystem::exists(ckpt));
 
   o.optimizer.progress = nullptr;
+  std::string notice;
+  o.notify = [&](const std::string& m) { notice = m; };
   const TuneResult resumed = Tune(plant, plant, o);
   EXPECT_TRUE(resumed.optimization.resumed);
-  ASSERT_EQ(resumed.optimization.stages.size(), 1u);
-  EXPECT_EQ(resumed.optimization.stages[0].name, "local");
-  EXPECT_EQ(resumed.optimization.evaluations, 45u + resumed.optimization.stages[0].evaluations);
-  EXPECT_LE(resumed.best_detail.eval.cost, stopped.best_detail.eval.cost);
+  EXPECT_EQ(resumed.optimization.replayed, 45u);
+  EXPECT_NE(notice.find("resuming " + ckpt + ": stopped in the global stage after 45 evaluations"),
+            std::string::npos)
+      << notice;
+  ASSERT_EQ(resumed.optimization.stages.size(), 2u);
+  EXPECT_EQ(resumed.optimization.stages[0].name, "global");  // the stage it stopped in, resumed
 
-  // A checkpoint of another problem is refused rather than silently reused.
+  // Bit for bit the run that was never stopped.
+  TuneOptions fresh = o;
+  fresh.checkpoint_path.clear();
+  const TuneResult uninterrupted = Tune(plant, plant, fresh);
+  EXPECT_EQ(resumed.optimization.evaluations, uninterrupted.optimization.evaluations);
+  EXPECT_EQ(resumed.optimization.x, uninterrupted.optimization.x);
+  EXPECT_EQ(resumed.best_detail.eval.cost, uninterrupted.best_detail.eval.cost);
+
+  // A checkpoint of another problem is refused rather than silently reused, naming the first
+  // field that differs: other steps, another reference.
   TuneOptions other = o;
   other.scenarios.steps = {1e-3};
   EXPECT_THROW(Tune(plant, plant, other), InputError);
+  other = o;
+  other.experiment.shape = ReferenceShape::kSmoothStep;
+  try {
+    Tune(plant, plant, other);
+    ADD_FAILURE() << "a step-run checkpoint was resumed by a smooth-step run";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(ckpt + ": written for another run: problem.experiment.reference: "
+                                                "\"step\" in the checkpoint, \"smooth-step\" in this run"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(TunerTest, RobustScenarioSetAndTuningSection) {

@@ -1,8 +1,9 @@
 // SPDX-License-Identifier: MIT
 #pragma once
-// Checkpoint files of a tuning run (--checkpoint FILE): the best point so far, the evaluation
-// count and the stage, written atomically (temp + rename) every N evaluations and at the end.
-// A run resumed from one starts its local stage from the checkpointed best.
+// Checkpoint files of a tuning run (--checkpoint FILE): the problem they belong to, the stage, the
+// best point so far and the journal of every evaluation, written atomically (temp + rename) every
+// N evaluations and at the end. A resumed run replays the journal (OptimizeOptions::resume) and
+// so continues the stage it was stopped in, bit for bit.
 
 #include <nlohmann/json.hpp>
 #include <string>
@@ -12,7 +13,10 @@
 namespace pneutune::tune {
 
 struct Checkpoint {
-  std::string fingerprint;  ///< hash of the problem (space, scenarios, objective); must match
+  std::string fingerprint;  ///< Fingerprint(problem.dump()): a short name for the problem
+  /// Everything that decides the run's evaluations: controller, start gains, decision space,
+  /// plant(s), model copy, scenarios, experiment, objective, optimizer and budgets.
+  nlohmann::json problem = nlohmann::json::object();
   CheckpointState state;
   nlohmann::json info = nlohmann::json::object();  ///< free-form (best gains, seed...), not read back
 };
@@ -24,5 +28,10 @@ std::string Fingerprint(const std::string& text);
 void WriteCheckpoint(const std::string& path, const Checkpoint& c);
 /// Reads and validates. Throws InputError naming the file and key for a malformed file.
 Checkpoint ReadCheckpoint(const std::string& path);
+
+/// The first place where two JSON values differ, as "key.sub[3]: <a> here, <b> there" with each
+/// value cut to 80 characters; "" when they are equal.
+std::string FirstDifference(const nlohmann::json& a, const nlohmann::json& b, const std::string& a_name,
+                            const std::string& b_name);
 
 }  // namespace pneutune::tune

@@ -66,14 +66,24 @@ struct ProgressInfo {
   double rate = 0.0;       ///< evaluations per second in this call
 };
 
-/// What a checkpoint stores and a resumed run starts from.
+/// One evaluation of a run as the search saw it (cost and constraints already rounded).
+struct JournalEntry {
+  std::vector<double> x;
+  Evaluation eval;
+};
+
+/// What a checkpoint stores and a resumed run starts from. The journal holds every evaluation of
+/// the run so far, in order: a resumed run replays it (NLopt asks for the same points and gets the
+/// same answers, its random generator being reseeded per stage) and so continues the very stage it
+/// stopped in, with the result an uninterrupted run would have given, bit for bit.
 struct CheckpointState {
-  std::string stage;  ///< stage running when written: "global", "local" or "done"
+  std::string stage;  ///< stage running when written: "start", "global", "local" or "done"
   std::size_t evaluations = 0;
   std::vector<double> best_x;
   double best_cost = 0.0;       ///< raw cost at best_x
   double best_penalized = 0.0;  ///< cost + penalty at best_x
   bool best_feasible = false;
+  std::vector<JournalEntry> journal;  ///< evaluations 1 … evaluations, in order
 };
 
 struct OptimizeOptions {
@@ -116,8 +126,10 @@ struct OptimizeOptions {
   std::function<void(const CheckpointState&)> checkpoint;  ///< called every checkpoint_every
   std::size_t checkpoint_every = 50;                       ///< evaluations, and at the end
 
-  /// Resume: skip the global stage and start the local stage from resume->best_x; the
-  /// evaluation count continues from resume->evaluations.
+  /// Resume: run from the start as usual, but answer the first resume->journal.size() evaluations
+  /// from the journal instead of the objective (a point that differs from the journal's is an
+  /// InputError: the checkpoint belongs to another problem). The run then continues in the stage
+  /// it was stopped in, and ends as an uninterrupted run with evaluation budgets would.
   std::optional<CheckpointState> resume;
 
   /// Throws InputError for an unknown or unsuitable algorithm name (gradient-based ones are
@@ -147,10 +159,11 @@ struct OptimizeResult {
   Evaluation lowest;             ///< its evaluation (as the search saw it)
   bool tie_broken = false;       ///< x is a less aggressive tie of lowest_x
   /// Feasible evaluated points within flat_tolerance_rel of the lowest cost (x vectors, in the
-  /// order evaluated; the resumed checkpoint's point only if it was evaluated again).
+  /// order evaluated, a resumed run's replayed ones included).
   std::vector<std::vector<double>> near_optimal;
   bool interrupted = false;  ///< a stop was requested (StopRequested()) before the end
   bool resumed = false;
+  std::size_t replayed = 0;  ///< evaluations answered from the resumed checkpoint's journal
   double elapsed_s = 0.0;
 };
 

@@ -5,6 +5,7 @@
 // checkpoint/resume and the "tuning" section of the gains file.
 
 #include <cstddef>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -58,7 +59,9 @@ struct TuneOptions {
   std::size_t threads = 0;                               ///< scenario threads; 0 = all cores
   std::string checkpoint_path;                           ///< "" = no checkpoint
   std::size_t checkpoint_every = 50;                     ///< evaluations between checkpoint writes
-  bool resume = true;  ///< resume from checkpoint_path if it exists and matches
+  bool resume = true;  ///< resume from checkpoint_path if it exists (it must match the run)
+  /// Told what the run does that the user should know at once (a resumed checkpoint). May be empty.
+  std::function<void(const std::string&)> notify;
   /// Spread each evaluation's scenarios over the ranks of CurrentMpiWorld() (mpirun); every rank
   /// must call Tune with the same inputs. Rank 0 drives the search; see mpi_evaluator.h.
   bool use_mpi = true;
@@ -75,7 +78,10 @@ struct TuneResult {
   OptimizeResult optimization;
   std::size_t threads = 1;  ///< scenario threads of this rank
   std::string fingerprint;
-  int mpi_ranks = 1;  ///< ranks the scenarios were spread over
+  Experiment experiment;       ///< the experiment every scenario ran (requirements' band applied)
+  std::string resumed_from;    ///< stage the resumed checkpoint was written in ("" = not resumed)
+  std::size_t resumed_at = 0;  ///< its evaluation count
+  int mpi_ranks = 1;           ///< ranks the scenarios were spread over
   /// True on MPI ranks other than 0: they only served rank 0's evaluations, and nothing but
   /// `space`, `scenarios`, `threads` and `mpi_stats` is filled in (write no outputs).
   bool mpi_worker = false;
