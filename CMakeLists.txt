@@ -41,7 +41,7 @@ if(PNEUTUNE_SANITIZE)
                          -fno-sanitize-recover=all)
   target_link_options(pneutune_warnings INTERFACE -fsanitize=address,undefined)
   # Under ASan Eigen uses its own aligned allocator while the prebuilt libceres frees with free():
-  # glibc's malloc is already 16-byte aligned, so tell Eigen to use it (avoids a bad-free report).
+  # The GNU C library's malloc is already 16-byte aligned, so tell Eigen to use it (avoids a bad-free report).
   target_compile_definitions(pneutune_warnings INTERFACE EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 

@@ -3,7 +3,7 @@
 # (data/logs/regenerate.cmake). If the model's numerics change on purpose, regenerate them with
 # `./setup.sh logs` and commit the new files.
 #
-# The logs were made on x86-64 with glibc, which picks its exp, expm1 and log at run time: the
+# The logs were made on x86-64 with the GNU C library, which picks its exp, expm1 and log at run time: the
 # FMA variants on a CPU with FMA and AVX2, the plain ones otherwise, and the two can differ in the
 # last bit. On a CPU without them the regenerated u moves by about 1e-15 V (measured with
 # GLIBC_TUNABLES=glibc.cpu.hwcaps=-FMA: 46 and 3,496 rows of two logs, at most 2.2e-15 V), so a
@@ -22,7 +22,7 @@ if(_variant_reason STREQUAL "" AND "$ENV{GLIBC_TUNABLES}" MATCHES "hwcaps=[^:]*-
   set(_variant_reason "GLIBC_TUNABLES turns off FMA or AVX2")
 endif()
 if(NOT _variant_reason STREQUAL "")
-  message(STATUS "SKIPPED: the shipped logs were made with glibc's FMA variants of exp/expm1/log "
+  message(STATUS "SKIPPED: the shipped logs were made with the GNU C library's FMA variants of exp/expm1/log "
                  "(x86-64 with FMA and AVX2), and ${_variant_reason}: the regenerated u can differ "
                  "in its last bits, so a bit-for-bit comparison is not possible here")
   return()

@@ -20,7 +20,7 @@ timeout="${ASAN_TIMEOUT:-600}"
 
 t0=$(date +%s)
 mkdir -p "$build"
-# Eigen assumes glibc's malloc is 16-byte aligned except under __SANITIZE_ADDRESS__, where it
+# Eigen assumes the GNU C library's malloc is 16-byte aligned except under __SANITIZE_ADDRESS__, where it
 # switches to its own offset allocator. The prebuilt libceres uses plain malloc/free, and the
 # inline Eigen functions they share are merged at link time, so a matrix allocated by our code
 # and freed inside Ceres is a bad-free (it was seen in Covariance::GetCovarianceBlock). Keep Eigen's choice

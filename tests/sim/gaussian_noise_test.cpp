@@ -48,7 +48,7 @@ TEST(GaussianNoise, GoldenStreamForSeed1) {
     const double got = g.Next();
     // Everything but std::log is integer or IEEE-exact arithmetic; a log within 1 ulp moves
     // f = √(−2·ln s/s) by at most ~1 ulp, plus the roundings of /, √ and ·: 4 ulp covers any
-    // faithful C library (with glibc, the one the shipped logs were made with, it is exact).
+    // faithful C library (with the GNU C library, the one the shipped logs were made with, it is exact).
     EXPECT_NEAR(got, want, 4.0 * DBL_EPSILON * std::abs(want));
   }
 }

@@ -8,7 +8,7 @@
 // plant and the controller's model copy take four of them per sample, each an out-of-line call
 // through the C library's error-checking wrapper. For |x| ≤ 1/32 the Taylor series to x^8 leaves
 // a remainder below |x|^9/9! = 8e-20 (relative, since e^x ≥ 0.97 there), far under half an ulp;
-// evaluated as below it is within 0.57 ulp of e^x (0.52 measured; glibc's exp is within 0.51).
+// evaluated as below it is within 0.57 ulp of e^x (0.52 measured; the GNU C library's exp is within 0.51).
 // It is not the C library's function: the two differ, by one ulp, for 0.13 % of arguments with
 // |x| ≤ 5e-3 and 0.8 % with |x| ≤ 1/32 (measured). In the friction those bits are absorbed
 // (E scales Fs − Fc − h·Fs, a small part of g: 1/41 of it with Table 2; the decay scales h − h_ss):
