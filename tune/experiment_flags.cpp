@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "experiment_flags.h"
 
+#include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string_view>
@@ -93,6 +94,36 @@ Experiment BuildExperiment(const ExperimentFlags& a) {
     }
     throw;
   }
+}
+
+std::string GivenBy(bool flag_given, const std::string& flag, const std::string& experiment_file,
+                    const std::string& key) {
+  if (flag_given) return flag;
+  if (experiment_file.empty()) return "";
+  const nlohmann::json j = ReadJsonFile(experiment_file);  // already read once: known to parse
+  return j.is_object() && j.contains(key) ? "the experiment file " + experiment_file : "";
+}
+
+ExperimentOrigin DefaultToFittedLogs(Experiment& x, bool dt_flag, bool noise_flag,
+                                     const std::string& experiment_file, const nlohmann::json& fit,
+                                     const std::string& plant_path, const std::string& command, bool quiet) {
+  const FitSampling s = ReadFitSampling(fit, plant_path);
+  const ExperimentOrigin o =
+      ApplyFitSampling(x, s, GivenBy(dt_flag, "--dt", experiment_file, "dt_s"),
+                       GivenBy(noise_flag, "--noise", experiment_file, "lvdt_noise_rms_m"));
+  if (!quiet && o.dt.rfind("the median", 0) == 0) {
+    std::fprintf(stderr, "%s: sample period %s s, as %s's logs (--dt overrides)\n", command.c_str(),
+                 FormatDouble(x.dt).c_str(), plant_path.c_str());
+  }
+  if (!quiet && o.dt.rfind("default (1e-4 s): ", 0) == 0) {
+    std::fprintf(stderr, "%s: warning: sample period left at 1e-4 s: %s; give --dt\n", command.c_str(),
+                 s.note.c_str());
+  }
+  if (!quiet && o.noise.rfind("the median", 0) == 0) {
+    std::fprintf(stderr, "%s: LVDT noise %s m RMS, as the fit estimated on %s's logs (--noise overrides)\n",
+                 command.c_str(), FormatDouble(x.lvdt_noise_rms).c_str(), plant_path.c_str());
+  }
+  return o;
 }
 
 std::vector<std::string> ExperimentInputs(const ExperimentFlags& f) {

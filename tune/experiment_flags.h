@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "pneutune/io/fit_sampling.h"
 #include "pneutune/sim/experiment.h"
 
 namespace pneutune::app {
@@ -27,6 +28,19 @@ void AddExperimentOptions(CLI::App* cmd, ExperimentFlags& f);
 /// The experiment file (or the defaults) with the flags applied, validated by the experiment
 /// reader with its messages. Throws InputError.
 Experiment BuildExperiment(const ExperimentFlags& f);
+
+/// What set a key of the experiment: `flag` when given, else the experiment file when it has the
+/// key, else "" (the default applies).
+std::string GivenBy(bool flag_given, const std::string& flag, const std::string& experiment_file,
+                    const std::string& key);
+
+/// The experiment's dt and LVDT noise defaulted to the fitted plant's logs (io/fit_sampling.h)
+/// where neither a flag nor the experiment file set them; `fit` is the plant file's fit section
+/// (null: none), `plant_path` names it. Prints a note to stderr when a value was taken from the logs
+/// (unless quiet). Returns where each came from.
+ExperimentOrigin DefaultToFittedLogs(Experiment& x, bool dt_flag, bool noise_flag,
+                                     const std::string& experiment_file, const nlohmann::json& fit,
+                                     const std::string& plant_path, const std::string& command, bool quiet);
 
 /// The files the flags read (--experiment, --trajectory): outputs must not overwrite them.
 std::vector<std::string> ExperimentInputs(const ExperimentFlags& f);

@@ -13,6 +13,7 @@
 #include "pneutune/io/atomic_file.h"
 #include "pneutune/io/error.h"
 #include "pneutune/io/export_header.h"
+#include "pneutune/io/fit_sampling.h"
 #include "pneutune/io/gains_json.h"
 #include "pneutune/io/json_fields.h"
 #include "pneutune/io/output_path.h"
@@ -87,8 +88,28 @@ void RunExport(const ExportArgs& a) {
   } else if (tuned_dt) {
     opt.dt = *tuned_dt;
     prov.dt_source = "tuning.experiment.dt_s of the gains file";
+    const nlohmann::json& tu = gains.extra["tuning"];
+    if (tu.contains("experiment_origin") && tu["experiment_origin"].is_object() &&
+        tu["experiment_origin"].contains("dt_s") && tu["experiment_origin"]["dt_s"].is_string()) {
+      prov.dt_source += " (" + tu["experiment_origin"]["dt_s"].get<std::string>() + ")";
+    }
   } else {
     prov.dt_source = "default of simulate and compare; not a tuned file";
+  }
+  // The stage's DSP runs at the rate of the logs the model copy was fitted to: a header for
+  // another rate discretises the filters and the model copy wrongly, so refuse it unless --dt
+  // says so explicitly; an untuned file takes that rate.
+  if (!a.plant.empty() && !a.dt && plant.extra.contains("fit")) {
+    const FitSampling s = ReadFitSampling(plant.extra.at("fit"), a.plant);
+    if (s.dt_s && tuned_dt && std::abs(*s.dt_s - *tuned_dt) > 0.01 * *s.dt_s) {
+      throw InputError("export: " + a.gains + " was tuned at dt " + FormatDouble(*tuned_dt) + " s, but " +
+                       a.plant + "'s fitted logs were sampled at " + FormatDouble(*s.dt_s) +
+                       " s: tune again at the stage's rate, or give --dt to export for it anyway");
+    }
+    if (s.dt_s && !tuned_dt) {
+      opt.dt = *s.dt_s;
+      prov.dt_source = "the median sample interval of " + s.source;
+    }
   }
   const PlantParams<double>* model = a.plant.empty() ? nullptr : &plant.params;
   // The library options that export's flags set, for errors (option_flags.h).

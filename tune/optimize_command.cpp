@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "experiment_flags.h"
 #include "option_flags.h"
 #include "pneutune/io/atomic_file.h"
 #include "pneutune/io/error.h"
@@ -299,6 +300,14 @@ void RunOptimize(const OptimizeArgs& a) {
   }
   tune::TuneOptions o = NamingFlags(kOptimizeFlags, [&] { return BuildOptions(a, start); });
   const nlohmann::json fit = plant.extra.contains("fit") ? plant.extra.at("fit") : nlohmann::json();
+  {
+    // Tune at the stage's own sample period and noise (the fitted plant's logs) unless given: the
+    // filters and the model copy are discretised for dt, and the tuned gains are only good at it.
+    const bool model_fitted = !a.model.empty() && !fit.is_object() && model.extra.contains("fit");
+    o.experiment_origin = DefaultToFittedLogs(o.experiment, a.dt.has_value(), a.noise.has_value(),
+                                              a.experiment, model_fitted ? model.extra.at("fit") : fit,
+                                              model_fitted ? a.model : a.plant, "optimize", a.quiet);
+  }
 
   if (!a.quiet) {
     o.optimizer.progress = [total = o.optimizer.global_evals +

@@ -100,7 +100,15 @@ void RunSimulate(const SimulateArgs& a) {
   const PlantFile plant = ReadPlantFile(a.plant);
   const PlantFile model = a.model.empty() ? plant : ReadPlantFile(a.model);
   const GainsFile gains = ReadGainsFile(a.gains);
-  const Experiment x = BuildExperiment(a.experiment);
+  Experiment x = BuildExperiment(a.experiment);
+  {
+    const bool model_fitted = model.extra.contains("fit");
+    const PlantFile& fitted = model_fitted ? model : plant;
+    DefaultToFittedLogs(x, a.experiment.dt.has_value(), a.experiment.noise.has_value(),
+                        a.experiment.experiment,
+                        fitted.extra.contains("fit") ? fitted.extra.at("fit") : nlohmann::json(),
+                        model_fitted && !a.model.empty() ? a.model : a.plant, "simulate", a.quiet);
+  }
 
   CsvTrace trace(a.out, a.as_log);
   const ClosedLoopResult res = RunClosedLoop(plant.params, model.params, gains.spec, x, &trace);

@@ -233,6 +233,7 @@ LogFitStats ScoreLog(const LogData& log, const PlantParams<double>& params, cons
     LogFitStats st;
     st.path = log.path;
     st.samples = log.size();
+    st.median_dt = log.median_dt;
     st.free_run_ok = false;
     st.fit_percent = st.fit_percent_segments = kNaN;
     st.message = fail;

@@ -72,6 +72,7 @@ nlohmann::json LogJson(const LogFitStats& l) {
   j["sha256"] = l.sha256;
   j["samples"] = l.samples;
   j["duration_s"] = l.duration;
+  j["median_dt_s"] = JsonNum(l.median_dt);
   j["fit_percent"] = JsonNum(l.fit_percent);
   j["fit_percent_segments"] = JsonNum(l.fit_percent_segments);
   j["rms_m"] = JsonNum(l.rms);

@@ -146,6 +146,7 @@ std::vector<LogFitStats> OutputErrorModel::Score(const PlantParams<double>& p, s
     st.path = log.path;
     st.samples = log.t.size();
     st.duration = log.t.back() - log.t.front();
+    st.median_dt = log.median_dt;
     st.y_segments.assign(log.t.size(), kNaN);
     for (std::size_t s = 0; s < L.segs.size(); ++s) {
       SegmentResidual r(p, {}, segments_.MakeSegmentData(L, s), segments_.config());

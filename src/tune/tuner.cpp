@@ -418,6 +418,8 @@ nlohmann::json TuningSection(const TuneResult& r, const TuneOptions& options, co
   }
   t["scenarios"] = sc;
   t["experiment"] = ExperimentToJson(r.experiment);
+  t["experiment_origin"] = {{"dt_s", options.experiment_origin.dt},
+                            {"lvdt_noise_rms_m", options.experiment_origin.noise}};
   t["optimizer"] = OptimizerJson(options.optimizer);
   t["seed"] = options.optimizer.seed;
   t["evaluations"] = r.optimization.evaluations;

@@ -167,6 +167,7 @@ struct LogFitStats {
   std::string sha256;  ///< filled by the caller (the CLI hashes the file)
   std::size_t samples = 0;
   double duration = 0.0;              ///< [s]
+  double median_dt = 0.0;             ///< median sample interval [s]: the DSP's sample period
   double fit_percent = 0.0;           ///< NRMSE fit of the free-run replay from the fitted initial state
   double fit_percent_segments = 0.0;  ///< NRMSE fit of the multiple-shooting segments
   double rms = 0.0;                   ///< residual RMS of the free run [m]

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "pneutune/control/gains.h"
+#include "pneutune/io/fit_sampling.h"
 #include "pneutune/model/plant_params.h"
 #include "pneutune/sim/experiment.h"
 #include "pneutune/tune/closed_loop_objective.h"
@@ -53,7 +54,8 @@ struct TuneOptions {
   ControllerSpec base;       ///< start gains and the settings that are not tuned
   DecisionOptions decision;  ///< --free/--fix/--bound (the step sizes are filled in from the scenarios)
   ScenarioOptions scenarios;
-  Experiment experiment;  ///< the base experiment of every scenario (dt, duration, noise...)
+  Experiment experiment;               ///< the base experiment of every scenario (dt, duration, noise...)
+  ExperimentOrigin experiment_origin;  ///< where experiment.dt and its noise came from (gains file)
   ObjectiveOptions objective;
   OptimizeOptions optimizer = TunerOptimizerDefaults();  ///< algorithms, budgets, seed; progress
   std::size_t threads = 0;                               ///< scenario threads; 0 = all cores
