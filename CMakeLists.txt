@@ -56,6 +56,19 @@ pneutune_add_part(control DEPENDS model Eigen3::Eigen)
 pneutune_add_part(metrics)
 pneutune_add_part(sim DEPENDS model control metrics)
 pneutune_add_part(io DEPENDS model control metrics sim nlohmann_json::nlohmann_json)
+# The C controller of `export --c-source`: the files of src/io/dsp/, embedded as they are.
+set(PNEUTUNE_DSP_DIR ${PROJECT_SOURCE_DIR}/src/io/dsp)
+set(_dsp_embedded ${PROJECT_BINARY_DIR}/generated/dsp_templates.cpp)
+add_custom_command(
+  OUTPUT ${_dsp_embedded}
+  COMMAND ${CMAKE_COMMAND} -DHEADER=${PNEUTUNE_DSP_DIR}/pneutune_controller.h
+          -DSOURCE=${PNEUTUNE_DSP_DIR}/pneutune_controller.c -DOUT=${_dsp_embedded}
+          -P ${PROJECT_SOURCE_DIR}/cmake/EmbedDspSources.cmake
+  DEPENDS ${PNEUTUNE_DSP_DIR}/pneutune_controller.h ${PNEUTUNE_DSP_DIR}/pneutune_controller.c
+          ${PROJECT_SOURCE_DIR}/cmake/EmbedDspSources.cmake
+  COMMENT "Embedding the DSP controller's C sources" VERBATIM)
+target_sources(pneutune_io PRIVATE ${_dsp_embedded})
+target_include_directories(pneutune_io PRIVATE ${PROJECT_SOURCE_DIR}/src/io)
 pneutune_add_part(identify DEPENDS model sim io Ceres::ceres)
 pneutune_add_part(tune DEPENDS model control metrics sim io NLopt::nlopt Threads::Threads)
 if(PNEUTUNE_HAVE_MPI)

@@ -46,11 +46,68 @@ foreach(_case "model;io/error" "control;sim/simulator" "metrics;sim/experiment" 
     PASS_REGULAR_EXPRESSION "pneutune/${_forbidden}\\.h['\"]?:? (No such file|file not found)")
 endforeach()
 
+# The exported C controller (README "Deploying to the DSP"): written at build time by the exporter
+# itself for the shipped gains (model copy: the Table 2 plant), each export compiled as C99 with the
+# firmware's warning flags in double and in float, with its entry points renamed (c_case.c.in) so
+# that all of them link into the tests and the benchmark. The _count variants wrap the libm calls
+# with counters.
+set(_dsp_out ${CMAKE_CURRENT_BINARY_DIR}/dsp)
+set(_dsp_shims)
+foreach(_case "ppc|default-ppc-smc.json" "pid|start-pi-d.json" "pdd2|start-pdd2.json")
+  string(REPLACE "|" ";" _case "${_case}")
+  list(GET _case 0 _name)
+  list(GET _case 1 _gains)
+  set(_dir ${_dsp_out}/${_name})
+  add_custom_command(
+    OUTPUT ${_dir}/pneutune_controller.h ${_dir}/pneutune_controller.c
+    COMMAND ${CMAKE_COMMAND} -E env SOURCE_DATE_EPOCH=0 $<TARGET_FILE:pneutune-tune> export
+            --gains ${PROJECT_SOURCE_DIR}/data/gains/${_gains} --plant ${PROJECT_SOURCE_DIR}/data/plants/paper-table2.json
+            --c-source ${_dir} --quiet
+    DEPENDS pneutune-tune ${PROJECT_SOURCE_DIR}/data/gains/${_gains} ${PROJECT_SOURCE_DIR}/data/plants/paper-table2.json
+    COMMENT "Exporting the ${_name} controller as C" VERBATIM)
+  set(SOURCE ${_dir}/pneutune_controller.c)
+  foreach(_variant d f count)
+    set(CASE dsp_${_name}_${_variant})
+    set(COUNTING "")
+    if(_variant STREQUAL "count")
+      configure_file(${CMAKE_CURRENT_SOURCE_DIR}/dsp/c_counting.h.in ${_dsp_out}/${CASE}_counting.h @ONLY)
+      set(COUNTING "#include \"${_dsp_out}/${CASE}_counting.h\"")
+    endif()
+    configure_file(${CMAKE_CURRENT_SOURCE_DIR}/dsp/c_case.c.in ${_dsp_out}/${CASE}.c @ONLY)
+    set_source_files_properties(${_dsp_out}/${CASE}.c PROPERTIES OBJECT_DEPENDS
+                                "${_dir}/pneutune_controller.c;${_dir}/pneutune_controller.h")
+    if(_variant STREQUAL "f")
+      set_source_files_properties(${_dsp_out}/${CASE}.c PROPERTIES COMPILE_DEFINITIONS PNEUTUNE_SINGLE_PRECISION=1)
+    endif()
+    list(APPEND _dsp_shims ${_dsp_out}/${CASE}.c)
+  endforeach()
+  list(APPEND _dsp_generated ${_dir}/pneutune_controller.c)
+endforeach()
+add_custom_target(pneutune_dsp_export DEPENDS ${_dsp_generated})
+add_library(pneutune_dsp_c STATIC ${_dsp_shims})
+add_dependencies(pneutune_dsp_c pneutune_dsp_export)
+set_target_properties(pneutune_dsp_c PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+target_compile_options(pneutune_dsp_c PRIVATE -pedantic -Wall -Wextra -Wconversion -Wdouble-promotion -Werror
+                       -ffp-contract=off)
+find_library(PNEUTUNE_LIBM m)
+if(PNEUTUNE_LIBM)
+  target_link_libraries(pneutune_dsp_c PUBLIC ${PNEUTUNE_LIBM})
+endif()
+file(GLOB _dsp_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/dsp/*_test.cpp)
+add_executable(pneutune_dsp_tests ${_dsp_tests})
+target_link_libraries(pneutune_dsp_tests PRIVATE pneutune_dsp_c pneutune_tune pneutune_io pneutune_warnings
+                      GTest::gtest_main)
+target_include_directories(pneutune_dsp_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/dsp)
+target_compile_definitions(pneutune_dsp_tests PRIVATE PNEUTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(pneutune_dsp_tests DISCOVERY_TIMEOUT 60 WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
+
 if(benchmark_FOUND)
   file(GLOB _bench CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp)
   if(_bench)
     add_executable(pneutune_bench ${_bench})
-    target_link_libraries(pneutune_bench PRIVATE pneutune_identify pneutune_tune benchmark::benchmark_main)
+    target_link_libraries(pneutune_bench PRIVATE pneutune_identify pneutune_tune pneutune_dsp_c
+                          benchmark::benchmark_main)
+    target_include_directories(pneutune_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/dsp)
     target_compile_definitions(pneutune_bench PRIVATE PNEUTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   endif()
   if(PNEUTUNE_HAVE_MPI)  # run under mpirun: rank 0 benchmarks, the other ranks serve its rounds

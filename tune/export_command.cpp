@@ -12,43 +12,65 @@
 #include "option_flags.h"
 #include "pneutune/io/atomic_file.h"
 #include "pneutune/io/error.h"
+#include "pneutune/io/export_c_source.h"
 #include "pneutune/io/export_header.h"
 #include "pneutune/io/gains_json.h"
 #include "pneutune/io/json_fields.h"
 #include "pneutune/io/output_path.h"
 #include "pneutune/io/params_json.h"
 #include "pneutune/io/sha256.h"
+#include "pneutune/sim/experiment.h"
 #include "pneutune/version.h"
 
 namespace pneutune::app {
 namespace {
 
 struct ExportArgs {
-  std::string gains, header, json, plant, prefix = "PNEUTUNE_", guard;
+  std::string gains, header, json, plant, c_source, prefix = "PNEUTUNE_", guard;
   std::optional<double> dt;
   bool float_literals = false;
   bool quiet = false;
 };
 
-// The sample period the gains were tuned at (tuning.experiment.dt_s of a tuned file), if any.
-std::optional<double> TunedDt(const GainsFile& g) {
+// A number of the tuning experiment (tuning.experiment.<key> of a tuned file), if any.
+std::optional<double> TunedExperimentNumber(const GainsFile& g, const char* key) {
   const nlohmann::json& t = g.extra;
   if (!t.contains("tuning") || !t["tuning"].is_object()) return std::nullopt;
   const nlohmann::json& tu = t["tuning"];
   if (!tu.contains("experiment") || !tu["experiment"].is_object()) return std::nullopt;
   const nlohmann::json& x = tu["experiment"];
-  if (!x.contains("dt_s") || !x["dt_s"].is_number()) return std::nullopt;
-  const double dt = x["dt_s"].get<double>();
-  if (!(std::isfinite(dt) && dt > 0.0)) {
+  if (!x.contains(key) || !x[key].is_number()) return std::nullopt;
+  return x[key].get<double>();
+}
+
+// The sample period the gains were tuned at (tuning.experiment.dt_s of a tuned file), if any.
+std::optional<double> TunedDt(const GainsFile& g) {
+  const std::optional<double> dt = TunedExperimentNumber(g, "dt_s");
+  if (dt && !(std::isfinite(*dt) && *dt > 0.0)) {
     throw InputError(g.path + ": tuning.experiment.dt_s: expected a sample period > 0 [s], got " +
-                     FormatDouble(dt));
+                     FormatDouble(*dt));
   }
   return dt;
 }
 
+// When the envelope of PPC-SMC starts: the tuning experiment's step time, else simulate's default.
+double EnvelopeStart(const GainsFile& g) {
+  const std::optional<double> t = TunedExperimentNumber(g, "step_time_s");
+  if (t && !(std::isfinite(*t) && *t >= 0.0)) {
+    throw InputError(g.path + ": tuning.experiment.step_time_s: expected a time >= 0 [s], got " +
+                     FormatDouble(*t));
+  }
+  return t ? *t : Experiment{}.step_time;
+}
+
 void RunExport(const ExportArgs& a) {
-  if (a.header.empty() && a.json.empty())
-    throw InputError("export: nothing to write (give --header and/or --json)");
+  if (a.header.empty() && a.json.empty() && a.c_source.empty())
+    throw InputError("export: nothing to write (give --header, --json and/or --c-source)");
+  if (!a.c_source.empty() && a.plant.empty()) {
+    throw InputError(
+        "--c-source: needs --plant, the plant file the controller's model copy assumes (its "
+        "DAC limits, and for ppc-smc and pi-d the inner loop's model)");
+  }
   std::vector<std::string> inputs = {a.gains};
   if (!a.plant.empty()) inputs.push_back(a.plant);
   if (!a.header.empty()) RefuseOverwrite(a.header, inputs);
@@ -57,6 +79,13 @@ void RunExport(const ExportArgs& a) {
     throw InputError("--json: must differ from --header (" + a.header + ")");
   CheckOutputFile("--header", a.header);
   CheckOutputFile("--json", a.json);
+  CheckOutputDir("--c-source", a.c_source);
+  if (!a.c_source.empty()) {
+    for (const std::string& in : inputs) {
+      RefuseOverwrite(ControllerHeaderPath(a.c_source), {in});
+      RefuseOverwrite(ControllerSourcePath(a.c_source), {in});
+    }
+  }
 
   const GainsFile gains = ReadGainsFile(a.gains);
   ExportProvenance prov;
@@ -98,6 +127,13 @@ void RunExport(const ExportArgs& a) {
       NamingFlags(kExportFlags, [&] { return MakeGainsHeader(gains.spec, prov, opt, model); });
 
   const std::vector<ExportedConstant> constants = ExportedConstants(gains.spec, model, opt);
+  CSource c_files;
+  CSourceOptions c_opt;
+  if (!a.c_source.empty()) {
+    c_opt.dt = opt.dt;
+    c_opt.t_envelope = EnvelopeStart(gains);
+    c_files = MakeControllerCSource(gains.spec, *model, prov, c_opt);
+  }
 
   // Results, printed with or without --quiet (export has no progress to silence). The outputs are
   // independent: a failure to write one never drops the other.
@@ -143,6 +179,17 @@ void RunExport(const ExportArgs& a) {
                   (a.guard.empty() ? a.prefix + "GAINS_H" : a.guard).c_str());
     });
   }
+  if (!a.c_source.empty()) {
+    writes.Write([&] {
+      WriteControllerCSource(a.c_source, c_files, "--c-source");
+      std::printf("export: wrote %s and %s (%s controller, dt %s s%s)\n",
+                  ControllerHeaderPath(a.c_source).c_str(), ControllerSourcePath(a.c_source).c_str(),
+                  std::string(gains.spec.name()).c_str(), FormatDouble(c_opt.dt).c_str(),
+                  gains.spec.kind() == ControllerKind::kPpcSmc
+                      ? (", envelope from t = " + FormatDouble(c_opt.t_envelope) + " s").c_str()
+                      : "");
+    });
+  }
   writes.ThrowIfFailed();
 }
 
@@ -159,15 +206,25 @@ void AddExportCommand(CLI::App& app) {
       "controller uses them (h_d in rad/s, accelerations in m/s^2); with --plant the header also holds every "
       "constant of the inner loop's model copy (<prefix>MODEL_*), so firmware built from it alone computes "
       "the u the simulator does. Switches (<prefix>ANTI_WINDUP, ...) are int 0/1 for #if. "
-      "SOURCE_DATE_EPOCH fixes the date for reproducible output.\n"
+      "With --c-source DIR (needs --plant) it also writes the controller itself as C99, "
+      "pneutune_controller.h "
+      "and pneutune_controller.c (pneutune_ctrl_reset, pneutune_ctrl_step: u per sample; double, or float "
+      "with "
+      "-DPNEUTUNE_SINGLE_PRECISION=1), bit for bit the simulator's controller in double (README \"Deploying "
+      "to "
+      "the DSP\"). SOURCE_DATE_EPOCH fixes the date for reproducible output.\n"
       "Example: pneutune-tune export --gains data/gains/default-ppc-smc.json --plant "
-      "data/plants/paper-table2.json --header gains.h --json gains.json");
+      "data/plants/paper-table2.json --header gains.h --json gains.json --c-source dsp");
   cmd->add_option("--gains", args->gains, "Gains file to export")->required()->type_name("G.json");
   cmd->add_option("--header", args->header, "C header to write")->type_name("gains.h");
   cmd->add_option(
          "--json", args->json,
          "Also write the gains as JSON, with an \"export\" section (provenance and the header's constants)")
       ->type_name("out.json");
+  cmd->add_option("--c-source", args->c_source,
+                  "Also write the controller as C99 into this folder (created if missing): "
+                  "pneutune_controller.h and pneutune_controller.c, for the controller the gains file names")
+      ->type_name("DIR");
   cmd->add_option("--plant", args->plant,
                   "Also export the constants of the controller's model copy (the plant file it assumes, e.g. "
                   "the fitted "

@@ -104,6 +104,15 @@ class CoprimeInnerLoop {
   T a2() const { return a2_; }
   double dt() const { return dt_; }
 
+  // The precomputed constants of Step, read by the C exporter (io/export_c_source.h) so that the
+  // DSP code runs on exactly these values rather than on a recomputation of them.
+  const Plant<T>& plant() const { return plant_; }
+  const DiscreteLti<T, 3>& full() const { return full_; }  ///< ZOH over dt
+  const DiscreteLti<T, 3>& half() const { return half_; }  ///< ZOH over dt/2 (midpoint velocity)
+  const ValveCoefficients<T>& valve_coefficients() const { return valve_c_; }
+  const FrictionStepCoefficients<T>& friction_coefficients() const { return friction_c_; }
+  T du_dw() const { return du_dw_; }  ///< Newton slope of the anti-windup search [V·s²/m]
+
   /// The model copy at rest at position y0 with the plant's friction at rest.
   InnerLoopState<T> Rest(const T& y0) const {
     InnerLoopState<T> s;

@@ -44,6 +44,9 @@ class PdD2 {
       : g_(g), filter_(g.h_d, dt), u_min_(model.valve.u_min), u_max_(model.valve.u_max) {}
 
   const PdD2Gains& gains() const { return g_; }
+  const StateVariableFilter2<T>& filter() const { return filter_; }
+  const T& u_min() const { return u_min_; }
+  const T& u_max() const { return u_max_; }
 
   PdD2State<T> Rest(const T& y0) const { return {filter_.Rest(y0)}; }
 

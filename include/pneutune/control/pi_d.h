@@ -34,6 +34,8 @@ class PiD {
 
   const PiDGains& gains() const { return g_; }
   const CoprimeInnerLoop<T>& inner() const { return inner_; }
+  const PseudoDifferentiator<T>& differentiator() const { return diff_; }
+  double dt() const { return dt_; }
 
   PiDState<T> Rest(const T& y0) const {
     PiDState<T> s;

@@ -122,6 +122,8 @@ class PpcSmc {
 
   const PpcSmcGains& gains() const { return g_; }
   const CoprimeInnerLoop<T>& inner() const { return inner_; }
+  const PseudoDifferentiator<T>& differentiator() const { return diff_; }
+  double t_envelope() const { return t_env_; }
 
   PpcSmcState<T> Rest(const T& y0) const { return {diff_.Rest(y0), inner_.Rest(y0)}; }
 

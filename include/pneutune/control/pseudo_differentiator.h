@@ -27,6 +27,11 @@ class PseudoDifferentiator {
   /// A filter at rest on y0 (ẏ_est = 0).
   State Rest(const T& y0) const { return {y0, y0}; }
 
+  // Coefficients of Update, for the C exporter.
+  double h_d() const { return h_d_; }
+  double c_keep() const { return c_keep_; }
+  double c_in() const { return c_in_; }
+
   /// Feeds the next sample; returns ẏ_est at that sample [m/s].
   T Update(State& s, const T& y) const {
     s.x = T(c_keep_) * s.x + T(c_in_) * (y + s.y_prev);
@@ -68,6 +73,15 @@ class StateVariableFilter2 {
   }
 
   State Rest(const T& y0) const { return {y0, T(0.0), y0}; }
+
+  // Coefficients of Update, for the C exporter: x_{k+1} = M·x_k + g·(y_k + y_{k+1}).
+  double omega() const { return w_; }
+  double m11() const { return m11_; }
+  double m12() const { return m12_; }
+  double m21() const { return m21_; }
+  double m22() const { return m22_; }
+  double g1() const { return g1_; }
+  double g2() const { return g2_; }
 
   Output Update(State& s, const T& y) const {
     const T u = y + s.y_prev;

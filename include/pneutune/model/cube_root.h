@@ -32,6 +32,9 @@ inline constexpr double kCubeRootPolynomial[6] = {0.47514693623890175,  0.831743
                                                   -0.46029772676962477, 0.19665479701360342,
                                                   -0.04831832068166203, 0.0050729533252776111};
 
+/// 2^(r/3) for r = 0, 1, 2: the cube root of the reduction's power of two.
+inline constexpr double kCubeRootOfPow2[3] = {1.0, 1.2599210498948731648, 1.5874010519681994748};
+
 /// ∛x within one ulp of the exact cube root.
 inline double CubeRoot(double x) {
   const std::uint64_t bits = std::bit_cast<std::uint64_t>(x);
@@ -41,12 +44,11 @@ inline double CubeRoot(double x) {
   const int q = (e + 1026) / 3 - 342;  // ⌊e/3⌋ (e + 1026 > 0, so / truncates downwards)
   const int r = e - 3 * q;             // 0, 1 or 2
   const double m = std::bit_cast<double>((bits & 0x000fffffffffffffULL) | 0x3ff0000000000000ULL);
-  constexpr double kCbrtPow2[3] = {1.0, 1.2599210498948731648, 1.5874010519681994748};  // 2^(r/3)
   constexpr double kPow2[3] = {1.0, 2.0, 4.0};
   const double w = m * kPow2[r];
   const double* c = kCubeRootPolynomial;
   const double p = c[0] + m * (c[1] + m * (c[2] + m * (c[3] + m * (c[4] + m * c[5]))));
-  const double y0 = p * kCbrtPow2[r];
+  const double y0 = p * kCubeRootOfPow2[r];
   const double t = y0 * y0 * y0;
   const double y1 = y0 - y0 * (t - w) / (2.0 * t + w);
   // |q| ≤ 341 keeps 2^q normal, so the product is exact.

@@ -77,6 +77,22 @@ class LuGreFilmFriction {
 
   double abs_eps() const { return kAbsEpsFraction * ValueOf(p_.v_zero); }
 
+  // The derived constants, for the C exporter (the DSP code uses these values, not its own).
+  const T& eps2() const { return eps2_; }
+  const T& h_max() const { return h_max_; }
+  const T& dF() const { return dF_; }
+  const T& inv_vs() const { return inv_vs_; }
+  const T& inv_vb() const { return inv_vb_; }
+  bool n_is_half() const { return n_is_half_; }
+  const T& rate_p() const { return rate_p_; }
+  const T& rate_n() const { return rate_n_; }
+  const T& rate_0() const { return rate_0_; }
+  const T& log_ratio_p() const { return log_ratio_p_; }
+  const T& log_ratio_n() const { return log_ratio_n_; }
+  const T& blend_scale() const { return blend_scale_; }
+  double blend_cutoff() const { return blend_cutoff_; }
+  double abs_shortcut() const { return abs_shortcut_; }
+
   /// |v|_ε = √(v² + ε²) [m/s]. ε carries v_zero's derivative. Above 2^27·ε the ε² term is below
   /// half an ulp of v², and |v| itself is returned (same value and derivative to rounding).
   T AbsV(const T& v) const {

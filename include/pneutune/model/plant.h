@@ -47,6 +47,9 @@ class Plant {
   /// 1/(m + T) [1/kg], computed once.
   const T& InverseInertia() const { return inv_inertia_; }
 
+  /// 4·S_d [m²], the divisor of PressureFor.
+  const T& FourSd() const { return four_S_d_; }
+
   // The force balance of eq. (13), (m + T)·v' = 4·S_d·p − k·y − F_r, and nothing else in the
   // project writes it: the integrator, the inner loop's model copy (D), the inverse-model residual
   // and the equilibria (plant_equilibria.h) all call these.
