@@ -68,7 +68,7 @@ case "$mode" in
       --gains data/gains/default-ppc-smc.json --out "$out/before-identification.csv" \
       --metrics "$out/before-identification-metrics.json" --quiet || true
     echo "== 5/5 export the tuned PPC-SMC gains and the model copy's constants (the fitted plant) for the DSP"
-    "$tu" export --gains "$out/gains-ppc-smc.json" --plant "$out/plant-fitted.json" --header "$out/gains.h"
+    "$tu" export --gains "$out/gains-ppc-smc.json" --plant "$out/plant-fitted.json" --header "$out/gains.h" --c-source "$out/dsp"
     echo
     echo "== summary ($(( $(date +%s) - t0 )) s)"
     grep -E "^fit:|worst fit" "$out/fit-report.txt" | head -2 || true

@@ -64,7 +64,7 @@ struct Replay {
   std::size_t diag_differ = 0;  // samples whose u_demand, r*, y_n or s differs in any bit
   std::size_t first_differ = 0;
   std::size_t saturated = 0, clamped = 0;
-  double max_abs_du = 0.0;
+  double max_abs_du = 0.0, t_max_abs_du = 0.0;
   std::string first;
 };
 
@@ -79,7 +79,10 @@ Replay ReplayThrough(CController& c, const Experiment& exp, const std::vector<Tr
     const ReferenceValue rv = ref.At(row.t, cursor);
     const double u = c.Step(row.t, rv.r, rv.rd, rv.rdd, row.y_meas);
     const CController::Outputs o = c.Last();
-    out.max_abs_du = std::max(out.max_abs_du, std::abs(u - row.u));
+    if (std::abs(u - row.u) > out.max_abs_du) {
+      out.max_abs_du = std::abs(u - row.u);
+      out.t_max_abs_du = row.t;
+    }
     const bool u_ok = Bits(u) == Bits(row.u);
     const bool diag_ok = Bits(o.u_demand) == Bits(row.u_demand) && Bits(o.r_star) == Bits(row.r_star) &&
                          Bits(o.y_n) == Bits(row.y_n) && Bits(o.s) == Bits(row.s);
@@ -232,12 +235,13 @@ TEST(CController, FloatBuildClosesTheLoop) {
     std::printf(
         "float ppc-smc %+g mm: settling %.4f s (double %.4f s, %+.2f %%), ITAE %.6g m*s^2 (double %.6g, "
         "%+.3f %%), "
-        "envelope %s (margin %.3g m), worst |du| float vs double: %.3g V on the double loop's inputs, %.3g V "
-        "closed loop\n",
+        "envelope %s (margin %.3g m), worst |du| float vs double: %.3g V closed loop, %.3g V (at t = %.4f s) "
+        "on "
+        "the double loop's inputs\n",
         step * 1e3, m.settling_time_s, d.settling_time_s,
         100.0 * (m.settling_time_s / d.settling_time_s - 1.0), m.itae_m_s2, d.itae_m_s2,
         100.0 * (m.itae_m_s2 / d.itae_m_s2 - 1.0), m.envelope_violated ? "violated" : "held",
-        m.envelope_min_margin_m, rep.max_abs_du, du_loop);
+        m.envelope_min_margin_m, du_loop, rep.max_abs_du, rep.t_max_abs_du);
     EXPECT_TRUE(d.settled);
     EXPECT_TRUE(m.settled);
     EXPECT_NEAR(m.settling_time_s, d.settling_time_s, 0.02 * d.settling_time_s);
