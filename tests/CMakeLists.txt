@@ -53,20 +53,32 @@ endforeach()
 # with counters.
 set(_dsp_out ${CMAKE_CURRENT_BINARY_DIR}/dsp)
 set(_dsp_shims)
-foreach(_case "ppc|default-ppc-smc.json" "pid|start-pi-d.json" "pdd2|start-pdd2.json")
+set(_table2 ${PROJECT_SOURCE_DIR}/data/plants/paper-table2.json)
+set(_gains_dir ${PROJECT_SOURCE_DIR}/data/gains)
+set(_dsp_data ${CMAKE_CURRENT_SOURCE_DIR}/data/dsp)
+# name | gains file | model copy | variants (the branches the shipped files do not reach: an ideal
+# valve, n != 1/2, no anti-windup, the clamp of h; tests/data/dsp/README.md)
+foreach(_case "ppc|${_gains_dir}/default-ppc-smc.json|${_table2}|d;f;count"
+              "pid|${_gains_dir}/start-pi-d.json|${_table2}|d;f;count"
+              "pdd2|${_gains_dir}/start-pdd2.json|${_table2}|d;f;count"
+              "ppc_ideal|${_gains_dir}/default-ppc-smc.json|${_dsp_data}/ideal-valve-plant.json|d"
+              "ppc_naw|${_dsp_data}/ppc-smc-no-anti-windup.json|${_table2}|d"
+              "ppc_tight|${_dsp_data}/ppc-smc-tight-envelope.json|${_table2}|d"
+              "pid_ideal|${_gains_dir}/start-pi-d.json|${_dsp_data}/ideal-valve-plant.json|d")
   string(REPLACE "|" ";" _case "${_case}")
   list(GET _case 0 _name)
   list(GET _case 1 _gains)
+  list(GET _case 2 _model)
+  list(SUBLIST _case 3 -1 _variants)
   set(_dir ${_dsp_out}/${_name})
   add_custom_command(
     OUTPUT ${_dir}/pneutune_controller.h ${_dir}/pneutune_controller.c
     COMMAND ${CMAKE_COMMAND} -E env SOURCE_DATE_EPOCH=0 $<TARGET_FILE:pneutune-tune> export
-            --gains ${PROJECT_SOURCE_DIR}/data/gains/${_gains} --plant ${PROJECT_SOURCE_DIR}/data/plants/paper-table2.json
-            --c-source ${_dir} --quiet
-    DEPENDS pneutune-tune ${PROJECT_SOURCE_DIR}/data/gains/${_gains} ${PROJECT_SOURCE_DIR}/data/plants/paper-table2.json
+            --gains ${_gains} --plant ${_model} --c-source ${_dir} --quiet
+    DEPENDS pneutune-tune ${_gains} ${_model}
     COMMENT "Exporting the ${_name} controller as C" VERBATIM)
   set(SOURCE ${_dir}/pneutune_controller.c)
-  foreach(_variant d f count)
+  foreach(_variant ${_variants})
     set(CASE dsp_${_name}_${_variant})
     set(COUNTING "")
     if(_variant STREQUAL "count")

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 #pragma once
-// The exported C controllers that tests/CMakeLists.txt builds (dsp_<controller>_<variant>: d =
-// double, f = float, count = double with counted libm calls), as seen from C++.
+// The exported C controllers that tests/CMakeLists.txt builds (dsp_<case>_<variant>: d = double,
+// f = float, count = double with counted libm calls), as seen from C++.
 
 #include <cstddef>
 #include <cstdint>
@@ -23,6 +23,10 @@ PNEUTUNE_DSP_CASE(dsp_pid_count)
 PNEUTUNE_DSP_CASE(dsp_pdd2_d)
 PNEUTUNE_DSP_CASE(dsp_pdd2_f)
 PNEUTUNE_DSP_CASE(dsp_pdd2_count)
+PNEUTUNE_DSP_CASE(dsp_ppc_ideal_d)
+PNEUTUNE_DSP_CASE(dsp_ppc_naw_d)
+PNEUTUNE_DSP_CASE(dsp_ppc_tight_d)
+PNEUTUNE_DSP_CASE(dsp_pid_ideal_d)
 void dsp_ppc_count_counts(unsigned long out[5]);
 void dsp_pid_count_counts(unsigned long out[5]);
 void dsp_pdd2_count_counts(unsigned long out[5]);

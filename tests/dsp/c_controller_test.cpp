@@ -103,16 +103,17 @@ Replay ReplayThrough(CController& c, const Experiment& exp, const std::vector<Tr
 }
 
 std::vector<TraceRow> RunCpp(const PlantParams<double>& plant, const ControllerSpec& spec,
-                             const Experiment& exp) {
+                             const Experiment& exp, const PlantParams<double>& model = Model()) {
   VectorTrace trace;
-  const ClosedLoopResult r = RunClosedLoop(plant, Model(), spec, exp, &trace);
+  const ClosedLoopResult r = RunClosedLoop(plant, model, spec, exp, &trace);
   EXPECT_FALSE(r.diverged) << r.message;
   return trace.rows;
 }
 
 void ExpectBitEqual(const char* what, CController c, const PlantParams<double>& plant,
-                    const ControllerSpec& spec, const Experiment& exp, std::size_t* saturated = nullptr) {
-  const std::vector<TraceRow> rows = RunCpp(plant, spec, exp);
+                    const ControllerSpec& spec, const Experiment& exp, std::size_t* saturated = nullptr,
+                    const PlantParams<double>& model = Model()) {
+  const std::vector<TraceRow> rows = RunCpp(plant, spec, exp, model);
   const Replay r = ReplayThrough(c, exp, rows);
   ASSERT_EQ(r.samples, exp.Samples());
   EXPECT_EQ(r.u_differ, 0u) << what << ": first difference at " << r.first;
@@ -154,6 +155,41 @@ TEST(CController, PiDStepBitEqual) {
 TEST(CController, PdD2StepBitEqual) {
   ExpectBitEqual("pdd2 +1 mm", PNEUTUNE_DSP_CONTROLLER(dsp_pdd2_d), TruePlant(), Gains("start-pdd2.json"),
                  Step(1e-3));
+}
+
+// The branches the shipped files do not reach (tests/data/dsp/README.md): a model copy with an
+// ideal valve, a valve offset, an inertial friction term and n = 0.6; a copy without anti-windup;
+// an envelope that h = e/p leaves.
+TEST(CController, OtherBranchesBitEqual) {
+  const PlantParams<double> ideal =
+      ReadPlantFile(std::string(PNEUTUNE_SOURCE_DIR) + "/tests/data/dsp/ideal-valve-plant.json").params;
+  const ControllerSpec naw =
+      ReadGainsFile(std::string(PNEUTUNE_SOURCE_DIR) + "/tests/data/dsp/ppc-smc-no-anti-windup.json").spec;
+  const ControllerSpec tight =
+      ReadGainsFile(std::string(PNEUTUNE_SOURCE_DIR) + "/tests/data/dsp/ppc-smc-tight-envelope.json").spec;
+  std::size_t saturated = 0;
+  for (const double step : {1e-3, -3e-3}) {
+    {
+      // The law runs on with h clamped; the C must clamp on the same samples, to the same value.
+      const Experiment exp = Step(step);
+      const std::vector<TraceRow> rows = RunCpp(TruePlant(), tight, exp);
+      CController c = PNEUTUNE_DSP_CONTROLLER(dsp_ppc_tight_d);
+      const Replay r = ReplayThrough(c, exp, rows);
+      EXPECT_EQ(r.u_differ + r.diag_differ, 0u) << "tight envelope: first difference at " << r.first;
+      EXPECT_GT(r.clamped, 0u);
+      std::printf(
+          "ppc-smc, tight envelope %+g mm: %zu samples, u bit-equal at %zu, %zu clamped, %zu saturated\n",
+          step * 1e3, r.samples, r.samples - r.u_differ, r.clamped, r.saturated);
+    }
+    const std::string mm = (step > 0 ? " +" : " ") + std::to_string(static_cast<int>(step * 1e3)) + " mm";
+    ExpectBitEqual(("ppc-smc, ideal-valve copy" + mm).c_str(), PNEUTUNE_DSP_CONTROLLER(dsp_ppc_ideal_d),
+                   TruePlant(), Gains("default-ppc-smc.json"), Step(step), nullptr, ideal);
+    ExpectBitEqual(("ppc-smc, no anti-windup" + mm).c_str(), PNEUTUNE_DSP_CONTROLLER(dsp_ppc_naw_d),
+                   TruePlant(), naw, Step(step), &saturated);
+    ExpectBitEqual(("pi-d, ideal-valve copy" + mm).c_str(), PNEUTUNE_DSP_CONTROLLER(dsp_pid_ideal_d),
+                   TruePlant(), Gains("start-pi-d.json"), Step(step), nullptr, ideal);
+  }
+  EXPECT_GT(saturated, 0u);  // the clip without the Newton search ran
 }
 
 // The closed loop of sim/closed_loop.cpp with the C controller in place of the C++ one: the same
