@@ -7,6 +7,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 
 #include "commands.h"
 #include "option_flags.h"
@@ -81,9 +82,14 @@ void RunExport(const ExportArgs& a) {
   CheckOutputFile("--json", a.json);
   CheckOutputDir("--c-source", a.c_source);
   if (!a.c_source.empty()) {
-    for (const std::string& in : inputs) {
-      RefuseOverwrite(ControllerHeaderPath(a.c_source), {in});
-      RefuseOverwrite(ControllerSourcePath(a.c_source), {in});
+    for (const std::string& c_file : {ControllerHeaderPath(a.c_source), ControllerSourcePath(a.c_source)}) {
+      RefuseOverwrite(c_file, inputs);
+      for (const auto& [flag, path] : {std::pair{"--header", a.header}, std::pair{"--json", a.json}}) {
+        if (!path.empty() && SameFile(path, c_file)) {
+          throw InputError(std::string(flag) + " " + path + ": is a file that --c-source " + a.c_source +
+                           " writes; choose another name");
+        }
+      }
     }
   }
 

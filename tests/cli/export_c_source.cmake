@@ -12,7 +12,8 @@
 #   frame is static and all of them together (a bound on the deepest call chain: no recursion) are
 #   at most 512 bytes; .text and the frames are printed.
 # - Bad input: --c-source naming a file, --c-source without --plant, a gains file of an unknown
-#   controller: a non-zero exit and an error naming the flag or the key.
+#   controller, --header naming a file that --c-source writes: a non-zero exit and an error naming
+#   the flag or the key.
 # Reports SKIPPED (ctest: skipped) when neither gcc nor clang is found, or only one of them, after
 # the checks that could run.
 # cmake -DTUNE=<exe> -DSRC=<repo> -DWORK=<scratch> -P export_c_source.cmake
@@ -47,6 +48,9 @@ expect_failure(c_source_without_plant "--c-source: needs --plant" --gains "${SRC
 if(EXISTS "${WORK}/no-plant/pneutune_controller.c")
   message(FATAL_ERROR "c_source_without_plant: wrote a controller anyway")
 endif()
+file(MAKE_DIRECTORY "${WORK}/same")
+expect_failure(header_is_a_c_source_file "is a file that --c-source" --gains "${SRC}/data/gains/start-pdd2.json"
+               --plant "${plant}" --header "${WORK}/same/pneutune_controller.h" --c-source "${WORK}/same")
 file(READ "${SRC}/data/gains/default-ppc-smc.json" j)
 string(JSON j SET "${j}" controller "\"ppc-smd\"")
 file(WRITE "${WORK}/unknown-controller.json" "${j}")
