@@ -101,6 +101,7 @@ add_dependencies(pneutune_dsp_c pneutune_dsp_export)
 set_target_properties(pneutune_dsp_c PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 target_compile_options(pneutune_dsp_c PRIVATE -pedantic -Wall -Wextra -Wconversion -Wdouble-promotion -Werror
                        -ffp-contract=off)
+target_link_libraries(pneutune_dsp_c PRIVATE pneutune_warnings)  # -Wshadow, and the sanitizers when on
 find_library(PNEUTUNE_LIBM m)
 if(PNEUTUNE_LIBM)
   target_link_libraries(pneutune_dsp_c PUBLIC ${PNEUTUNE_LIBM})

@@ -39,7 +39,7 @@ CC=gcc CXX=g++ cmake -S "$repo" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -D
 # tests/<lib>/*_test.cpp when there is at least one (globbed after configuring, like CMake did).
 shopt -s nullglob
 targets=()
-for lib in model control metrics sim io identify tune; do
+for lib in model control metrics sim io identify tune dsp; do
   srcs=("$repo"/tests/$lib/*_test.cpp)
   ((${#srcs[@]})) && targets+=("pneutune_${lib}_tests")
 done
