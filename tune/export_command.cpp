@@ -138,6 +138,7 @@ void RunExport(const ExportArgs& a) {
   if (!a.c_source.empty()) {
     c_opt.dt = opt.dt;
     c_opt.t_envelope = EnvelopeStart(gains);
+    c_opt.single_precision = a.float_literals;
     c_files = MakeControllerCSource(gains.spec, *model, prov, c_opt);
   }
 
@@ -242,7 +243,8 @@ void AddExportCommand(CLI::App& app) {
       ->type_name("S");
   cmd->add_flag(
       "--float", args->float_literals,
-      "Write the real constants as float literals (f suffix, nearest float) for single-precision DSPs");
+      "Write the real constants as float literals (f suffix, nearest float) for single-precision DSPs; with "
+      "--c-source, float is also the C controller's default precision");
   cmd->add_option("--prefix", args->prefix, "Prefix of every macro (default PNEUTUNE_)")->type_name("PREFIX");
   cmd->add_option("--guard", args->guard, "Include guard (default <prefix>GAINS_H)")->type_name("NAME");
   cmd->add_flag("--quiet", args->quiet,

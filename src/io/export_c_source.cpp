@@ -260,6 +260,10 @@ CSource MakeControllerCSource(const ControllerSpec& spec, const PlantParams<doub
   config += "#define PNEUTUNE_CTRL_PDD2 " + std::string(kind == ControllerKind::kPdD2 ? "1" : "0") + "\n";
   config += "// The sample period [s] the constants were computed for: call pneutune_ctrl_step at 1/dt.\n";
   config += "#define PNEUTUNE_CTRL_DT_S " + CDoubleLiteral(opt.dt);
+  if (opt.single_precision) {
+    config += "\n// Exported with --float: float unless the build defines PNEUTUNE_SINGLE_PRECISION 0.\n";
+    config += "#ifndef PNEUTUNE_SINGLE_PRECISION\n#define PNEUTUNE_SINGLE_PRECISION 1\n#endif";
+  }
   CSource out;
   out.header = Replace(detail::kDspHeaderTemplate, kConfigMarker, config);
   out.source = Replace(detail::kDspSourceTemplate, kConstantsMarker, prov_text + c.text());

@@ -61,6 +61,12 @@ TEST(ExportCSource, TemplatesWithMarkersReplaced) {
       std::string::npos);
   EXPECT_NE(f.header.find("#define PNEUTUNE_CTRL_DT_S 1e-04"), std::string::npos);
   EXPECT_NE(f.source.find("SHA-256 " + std::string(64, 'a')), std::string::npos);
+  EXPECT_EQ(f.header.find("#define PNEUTUNE_SINGLE_PRECISION 1"), std::string::npos);
+  CSourceOptions single{1e-4, 1.0};
+  single.single_precision = true;
+  const CSource fs = MakeControllerCSource({PpcSmcGains{}}, model, Prov(), single);
+  EXPECT_LT(fs.header.find("#define PNEUTUNE_SINGLE_PRECISION 1"),
+            fs.header.find("typedef float pneutune_real"));
 }
 
 TEST(ExportCSource, ConstantsAreTheObjectsValues) {

@@ -18,8 +18,9 @@
 namespace pneutune {
 
 struct CSourceOptions {
-  double dt = 1e-4;         ///< sample period the controller runs at [s]
-  double t_envelope = 1.0;  ///< PPC-SMC: when p(t) starts decaying, in the step's time [s]
+  double dt = 1e-4;               ///< sample period the controller runs at [s]
+  double t_envelope = 1.0;        ///< PPC-SMC: when p(t) starts decaying, in the step's time [s]
+  bool single_precision = false;  ///< float unless the build defines PNEUTUNE_SINGLE_PRECISION (else double)
 };
 
 struct CSource {
