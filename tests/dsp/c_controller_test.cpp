@@ -265,7 +265,8 @@ TEST(CController, FloatBuildClosesTheLoop) {
     double du_loop = 0.0;
     for (std::size_t k = 0; k < flt.u.size(); ++k)
       du_loop = std::max(du_loop, std::abs(flt.u[k] - trace.rows[k].u));
-    // The float controller on the double loop's own inputs: its rounding alone, no feedback.
+    // The float controller on the double loop's own inputs, open loop: without the feedback that keeps
+    // its model copy's y_n on the plant, the copy drifts from the double one.
     CController cr = PNEUTUNE_DSP_CONTROLLER(dsp_ppc_f);
     const Replay rep = ReplayThrough(cr, exp, trace.rows);
     std::printf(
@@ -283,6 +284,27 @@ TEST(CController, FloatBuildClosesTheLoop) {
     EXPECT_NEAR(m.settling_time_s, d.settling_time_s, 0.02 * d.settling_time_s);
     EXPECT_NEAR(m.itae_m_s2, d.itae_m_s2, 0.05 * d.itae_m_s2);
     EXPECT_FALSE(d.envelope_violated);
+    EXPECT_FALSE(m.envelope_violated);
+  }
+}
+
+// On the lab stage (a plant the Table 2 copy does not match) the loops settle only near the end, if
+// at all: ITAE and the envelope are compared.
+TEST(CController, FloatBuildOnTheLabStage) {
+  const ControllerSpec spec = Gains("default-ppc-smc.json");
+  const PpcSmcGains& g = std::get<PpcSmcGains>(spec.gains);
+  for (const double step : {1e-3, -3e-3}) {
+    const Experiment exp = Step(step);
+    const ClosedLoopResult ref = RunClosedLoop(TruePlant(), Model(), spec, exp);
+    ASSERT_FALSE(ref.diverged) << ref.message;
+    CController cf = PNEUTUNE_DSP_CONTROLLER(dsp_ppc_f);
+    const Metrics m = RunWithC(cf, TruePlant(), g, exp).metrics;
+    std::printf(
+        "float ppc-smc on the lab stage %+g mm: ITAE %.6g m*s^2 (double %.6g, %+.3f %%), envelope %s\n",
+        step * 1e3, m.itae_m_s2, ref.metrics.itae_m_s2, 100.0 * (m.itae_m_s2 / ref.metrics.itae_m_s2 - 1.0),
+        m.envelope_violated ? "violated" : "held");
+    EXPECT_NEAR(m.itae_m_s2, ref.metrics.itae_m_s2, 0.05 * ref.metrics.itae_m_s2);
+    EXPECT_FALSE(ref.metrics.envelope_violated);
     EXPECT_FALSE(m.envelope_violated);
   }
 }
