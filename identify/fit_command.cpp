@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "commands.h"
-#include "log_options.h"
+#include "pneutune/app/log_options.h"
 #include "pneutune/identify/continuity_tightening.h"
 #include "pneutune/identify/fit.h"
 #include "pneutune/identify/fit_plot.h"

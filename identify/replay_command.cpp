@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "commands.h"
-#include "log_options.h"
+#include "pneutune/app/log_options.h"
 #include "pneutune/identify/fit.h"
 #include "pneutune/io/atomic_file.h"
 #include "pneutune/io/csv_writer.h"

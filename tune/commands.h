@@ -11,4 +11,5 @@ void AddSimulateCommand(CLI::App& app);
 void AddExportCommand(CLI::App& app);
 void AddOptimizeCommand(CLI::App& app);
 void AddCompareCommand(CLI::App& app);
+void AddCheckDeployCommand(CLI::App& app);
 }  // namespace pneutune::app

@@ -18,5 +18,6 @@ int main(int argc, char** argv) {
   pneutune::app::AddExportCommand(app);
   pneutune::app::AddOptimizeCommand(app);
   pneutune::app::AddCompareCommand(app);
+  pneutune::app::AddCheckDeployCommand(app);
   return pneutune::app::RunCommandLine(app, argc, argv, "pneutune-tune");
 }

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include "log_options.h"
+#include "pneutune/app/log_options.h"
 
 #include <algorithm>
 #include <cmath>
