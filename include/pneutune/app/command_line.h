@@ -8,6 +8,8 @@
 //      names the flag) or a bad file (InputError: the message names the file and where);
 //   3  identify fit: written, but the verdict is NOT TRUSTED; 4 identify fit: the plant file not
 //      written (the report and plots are, to show why);
+//   5  tune check-deploy: the deployed controller is not the tuned one (or runs at another rate);
+//   6  tune check-deploy: the controller is the tuned one, the stage does not behave as tuned;
 //   130/143 interrupted. Commands set the codes other than 0 and 2 with SetExitCode.
 
 #include <CLI/CLI.hpp>
