@@ -19,6 +19,7 @@
 #include "pneutune/io/output_path.h"
 #include "pneutune/io/params_json.h"
 #include "pneutune/tune/deploy_check.h"
+#include "pneutune/tune/deploy_report.h"
 #include "pneutune/version.h"
 
 namespace pneutune::app {

@@ -15,6 +15,7 @@
 #include "pneutune/io/error.h"
 #include "pneutune/io/params_json.h"
 #include "pneutune/sim/closed_loop.h"
+#include "pneutune/tune/deploy_report.h"
 
 namespace pneutune::tune {
 namespace {

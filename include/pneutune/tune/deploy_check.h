@@ -18,7 +18,6 @@
 // time. A trajectory reference is refused (its derivatives are not recoverable from r).
 
 #include <cstddef>
-#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 
@@ -44,6 +43,9 @@ struct BehaviourTolerances {
   /// ITAE: 20 % of the predicted.
   double itae_rel = 0.20;
 };
+
+/// Fraction of max |u| beyond which a float bound is reported as too coarse to check much.
+inline constexpr double kCoarseFloatBound = 0.1;
 
 struct DeployCheckOptions {
   FirmwarePrecision precision = FirmwarePrecision::kDouble;
@@ -102,6 +104,11 @@ struct DeployCheckResult {
   FirmwarePrecision precision = FirmwarePrecision::kDouble;
   // (a) the controller.
   UTolerance tolerance;
+  double max_abs_u = 0.0;  ///< largest logged |u| [V]
+  /// The float bound exceeds kCoarseFloatBound × max |u|: replayed in single precision the controller
+  /// drifts from the double one along the log (states that accumulate rounding, chiefly the inner
+  /// loop's model copy), so the float check is that coarse.
+  bool float_bound_coarse = false;
   UComparison u;
   std::string replay_message;  ///< non-empty when the replay stopped
   // (b) the sample period.
@@ -125,12 +132,5 @@ struct DeployCheckResult {
 /// impossible options (naming the flag-like option: dt, rise_time, step_time, u_quantization).
 DeployCheckResult CheckDeploy(const LogData& log, const GainsFile& gains, const PlantParams<double>& plant,
                               const PlantParams<double>& model, const DeployCheckOptions& options);
-
-/// The human-readable result: what was checked, the three checks, and a last line
-/// "check-deploy: OK ..." / "check-deploy: controller DIFFERS ..." / ... .
-std::string DeployCheckText(const DeployCheckResult& r);
-
-/// The result as JSON (no NaN or infinity: such values are null).
-nlohmann::json DeployCheckJson(const DeployCheckResult& r);
 
 }  // namespace pneutune::tune
