@@ -79,6 +79,10 @@ void RunCheckDeploy(const CheckDeployArgs& a) {
   const tune::DeployCheckResult r =
       NamingFlags(kFlags, [&] { return tune::CheckDeploy(log, gains, plant.params, model.params, o); });
 
+  // --quiet only silences progress (check-deploy has none): the verdict is always printed.
+  std::fputs(tune::DeployCheckText(r).c_str(), stdout);
+  // The verdict is printed before the report is written: a report that cannot be written (exit 2)
+  // still leaves the verdict on the console.
   if (!a.report.empty()) {
     nlohmann::json j = tune::DeployCheckJson(r);
     j["inputs"] = {{"gains", a.gains},
@@ -89,8 +93,6 @@ void RunCheckDeploy(const CheckDeployArgs& a) {
     j["tool_version"] = std::string("pneutune-tune ") + kVersion;
     WriteFileAtomic(a.report, DumpJson(j) + "\n");
   }
-  // --quiet only silences progress (check-deploy has none): the verdict is always printed.
-  std::fputs(tune::DeployCheckText(r).c_str(), stdout);
   if (!a.report.empty()) std::printf("check-deploy: wrote %s\n", a.report.c_str());
   switch (r.verdict) {
     case tune::DeployVerdict::kAgrees:
