@@ -3,6 +3,7 @@
 // scenarios (steps of several sizes and both signs, LVDT noise seeds, optional plant variations),
 // with a global NLopt stage and a local polish. Writes a gains file with a "tuning" section.
 
+#include <algorithm>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
@@ -207,6 +208,17 @@ void PrintSummary(const tune::TuneResult& r, const tune::TuneOptions& o) {
   std::printf("  cost: start %.5g → best %.5g %s, %s (x%.3g)\n", r.start_detail.eval.cost,
               r.best_detail.eval.cost, unit, opt.feasible ? "feasible" : "INFEASIBLE (constraints violated)",
               r.start_detail.eval.cost > 0 ? r.best_detail.eval.cost / r.start_detail.eval.cost : 0.0);
+  if (r.start_in_space_detail) {
+    // Under --require the funnel is the requirement: the search starts from the start gains with
+    // the required funnel, and is never worse than that; the start's own, wider funnel prescribes
+    // less, which is why its ITAE can be lower.
+    const auto& g = r.start_in_space_detail->eval.constraints;
+    const bool held = std::all_of(g.begin(), g.end(), [](double v) { return v <= 0.0; });
+    std::printf(
+        "  the start gains with the required funnel (the search's start): cost %.5g, %s; the start above is "
+        "with its own funnel, which bounds nothing the requirements ask\n",
+        r.start_in_space_detail->eval.cost, held ? "feasible" : "INFEASIBLE");
+  }
   if (r.mpi_ranks > 1) {
     std::printf(
         "  MPI: %d ranks × %zu threads; rank 0: %zu rounds, %.1f s running its scenarios, %.1f s in "
@@ -381,7 +393,9 @@ void AddOptimizeCommand(CLI::App& app) {
       "Search: GN_MLSL_LDS (Sobol starts + LN_BOBYQA searches) over the unit box of the decision variables "
       "(log scale for gains spanning decades), then an LN_BOBYQA polish from the best point; the start gains "
       "are "
-      "evaluated first, so the result is never worse than them.\n"
+      "evaluated first, so the result is never worse than them (ppc-smc under --require band=...: the start "
+      "gains with the funnel the requirements set, which is what the tuned gains keep; the summary prints "
+      "both starts).\n"
       "Budgets (evaluations, bit-reproducible with --seed, identical for any --threads): fast 900+300, "
       "default "
       "1800+600, thorough 6000+2000. One ppc-smc evaluation (4 runs of 3 s at 10 kHz) costs ~37 ms of CPU, "

@@ -379,13 +379,20 @@ PlotResult PlotComparison(const std::vector<CompareRun>& runs, const Experiment&
        << "' title " << label_of(i);
   }
   gp << "\n";
-  // 2: |e| on a log scale: the transient, the settling band and the steady-state level at once.
+  // 2: |e| on a log scale: the transient, the settling band and the steady-state level at once, and
+  // PPC-SMC's envelope beside them (the nearer edge, min(σ_L, σ_R)·p), which on panel 3's linear
+  // scale shrinks to a line long before it reaches the band it was set to prescribe.
   gp << "set ylabel '|e| [µm]'\nset logscale y\nset yrange [0.01:" << emax_um
      << "]\nset format y '10^{%L}'\n";
   gp << "band = " << (runs.empty() ? 0.0 : runs.front().result.metrics.settling_band_m * 1e6) << "\nplot ";
   for (std::size_t i = 0; i < data.size(); ++i) {
     gp << (i ? ", \\\n  " : "") << GpQuote(data[i]) << " using 1:(abs($4)*1e6) with lines lc '" << color(i)
        << "' title " << label_of(i);
+    if (runs[i].spec.kind() == ControllerKind::kPpcSmc) {
+      gp << ", \\\n  " << GpQuote(data[i])
+         << " using 1:((abs($5) < $6 ? abs($5) : $6)*1e6) with lines dt 3 lc '" << color(i) << "' title "
+         << GpQuote(runs[i].label + ": envelope");
+    }
   }
   gp << ", \\\n  band with lines dt 2 lc 'gray' title 'settling band'\n";
   gp << "unset logscale y\nset format y '%g'\nset autoscale y\n";

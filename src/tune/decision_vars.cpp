@@ -155,6 +155,14 @@ DecisionSpace DecisionSpace::Make(const std::string& controller, const GainMap& 
           std::remove_if(s.vars_.begin(), s.vars_.end(), [&](const VarSpec& v) { return v.name == name; }),
           s.vars_.end());
     }
+    // The settling time bounds how slowly the funnel may close, not how fast: λ is searched as a
+    // factor ≥ 1 on the slowest decay that brings the envelope into the band at the required time,
+    // so every candidate's funnel lies inside the band from then on.
+    if (options.funnel_settle_s > 0.0) {
+      s.vars_.push_back(LogScaledVar("lambda_factor", 1.0, 20.0, "-",
+                                     "lambda = lambda_factor * lambda_req(p0), lambda_req: the envelope "
+                                     "reaches the band at the required settling time"));
+    }
     // The sliding variable s = ė̃ + K·ẽ grows as 1/p (ė̃ ∝ ḣ = ė/p − e·ṗ/p²), so a funnel narrowed
     // to the band needs a boundary layer b0 wider by the same factor, or sat(s/b0) turns bang-bang
     // and the run leaves the funnel (measured on Table 2: p_inf = 1 mm fails at b0 = 20 and holds at
@@ -198,7 +206,10 @@ DecisionSpace DecisionSpace::Make(const std::string& controller, const GainMap& 
   }
   // Every gain the space writes must exist in the base set.
   for (const auto& v : s.vars_) {
-    const std::string key = v.name == "g_s_ratio" ? "g_s" : v.name == "p_inf_ratio" ? "p_inf" : v.name;
+    const std::string key = v.name == "g_s_ratio"       ? "g_s"
+                            : v.name == "p_inf_ratio"   ? "p_inf"
+                            : v.name == "lambda_factor" ? "lambda"
+                                                        : v.name;
     if (!base.count(key))
       throw InputError("base gains: expected key '" + key + "' for " + controller + ", missing");
   }
@@ -283,7 +294,7 @@ double DecisionSpace::ToUnit(std::size_t i, double value, double lower) const {
 GainMap DecisionSpace::Decode(const std::vector<double>& u) const {
   GainMap g = base_;
   std::size_t p0_index = vars_.size();
-  double gs_ratio = -1.0, pinf_ratio = -1.0;
+  double gs_ratio = -1.0, pinf_ratio = -1.0, lambda_factor = 1.0;
   // Pass 1: everything but p0 (its lower bound depends on σ_L, σ_R).
   for (std::size_t i = 0; i < vars_.size(); ++i) {
     const std::string& name = vars_[i].name;
@@ -296,6 +307,8 @@ GainMap DecisionSpace::Decode(const std::vector<double>& u) const {
       gs_ratio = value;
     } else if (name == "p_inf_ratio") {
       pinf_ratio = value;
+    } else if (name == "lambda_factor") {
+      lambda_factor = value;
     } else {
       g[name] = value;
     }
@@ -312,7 +325,8 @@ GainMap DecisionSpace::Decode(const std::vector<double>& u) const {
       const double sigma = std::max(g.at("sigma_L"), g.at("sigma_R"));
       g["p_inf"] = options_.funnel_band_m / (2.0 * sigma);
       if (options_.funnel_settle_s > 0.0) {
-        g["lambda"] = std::log((g.at("p0") - g.at("p_inf")) / g.at("p_inf")) / options_.funnel_settle_s;
+        g["lambda"] =
+            lambda_factor * std::log((g.at("p0") - g.at("p_inf")) / g.at("p_inf")) / options_.funnel_settle_s;
       }
     }
   }
@@ -328,6 +342,8 @@ std::vector<double> DecisionSpace::Values(const std::vector<double>& u) const {
       out[i] = g.at("g_s") / g.at("g_d");
     } else if (name == "p_inf_ratio") {
       out[i] = g.at("p_inf") / g.at("p0");
+    } else if (name == "lambda_factor") {
+      out[i] = ToValue(i, u[i], vars_[i].lower);
     } else {
       out[i] = g.at(name);
     }
@@ -346,6 +362,8 @@ std::vector<double> DecisionSpace::Encode(const GainMap& gains) const {
       value = g.at("g_s") / g.at("g_d");
     } else if (name == "p_inf_ratio") {
       value = g.at("p_inf") / g.at("p0");
+    } else if (name == "lambda_factor") {
+      value = 1.0;  // the start closes its funnel at the required settling time exactly
     } else {
       value = g.at(name);
     }

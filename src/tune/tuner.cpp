@@ -368,6 +368,11 @@ TuneResult Tune(const PlantParams<double>& plant, const PlantParams<double>& mod
   }
 
   r.start_detail = objective.EvaluateSpec(options.base);
+  if (controller == "ppc-smc" && dopt.funnel_band_m > 0.0) {
+    // The search starts from the start gains with the funnel the requirements set (the start's own
+    // funnel is not in the space): that is the start it is never worse than, so report it too.
+    r.start_in_space_detail = objective.Evaluate(problem.x0);
+  }
   r.optimization = Optimize(problem, opt);
   r.best_detail = objective.Evaluate(r.optimization.x);
   r.best = r.best_detail.spec;
@@ -444,6 +449,12 @@ nlohmann::json TuningSection(const TuneResult& r, const TuneOptions& options, co
   t["best_cost"] = r.best_detail.eval.cost;
   t["feasible"] = r.optimization.feasible;
   t["start_cost"] = r.start_detail.eval.cost;
+  if (r.start_in_space_detail) {
+    t["start_cost_with_required_funnel"] = r.start_in_space_detail->eval.cost;
+    const auto& g = r.start_in_space_detail->eval.constraints;
+    t["start_feasible_with_required_funnel"] =
+        std::all_of(g.begin(), g.end(), [](double v) { return v <= 0.0; });
+  }
   t["start_gains"] = GainsJson(r.start);
   nlohmann::json cons = nlohmann::json::object();
   const auto names = ConstraintNames(options.objective);

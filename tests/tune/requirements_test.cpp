@@ -131,15 +131,29 @@ TEST(Requirements, SetThePpcSmcFunnel) {
       std::find_if(space.vars().begin(), space.vars().end(), [](const VarSpec& v) { return v.name == "b0"; });
   ASSERT_NE(b0, space.vars().end());
   EXPECT_DOUBLE_EQ(b0->upper, 1000.0 * 1e-2 / (20e-6 / 1.2));
+  const auto factor = std::find_if(space.vars().begin(), space.vars().end(),
+                                   [](const VarSpec& v) { return v.name == "lambda_factor"; });
+  ASSERT_NE(factor, space.vars().end());
+  const std::size_t fi = static_cast<std::size_t>(factor - space.vars().begin());
   for (double u : {0.0, 0.3, 1.0}) {
-    const GainMap g = space.Decode(std::vector<double>(space.size(), u));
+    std::vector<double> x(space.size(), u);
+    x[fi] = 0.0;  // λ factor 1: the slowest funnel the settling time allows
+    const GainMap g = space.Decode(x);
     const double sigma = std::max(g.at("sigma_L"), g.at("sigma_R"));
     EXPECT_DOUBLE_EQ(g.at("p_inf"), 20e-6 / (2.0 * sigma));
     // p(t) = (p0 − p_inf)·e^(−λt) + p_inf: at the settling time the envelope is the band.
     const double p_at = (g.at("p0") - g.at("p_inf")) * std::exp(-g.at("lambda") * 0.2) + g.at("p_inf");
     EXPECT_NEAR(sigma * p_at, 20e-6, 1e-12 * 20e-6 * std::log(g.at("p0") / g.at("p_inf")));
     EXPECT_GT(g.at("lambda"), 0.0);
+    // Any other factor closes it faster: inside the band at the settling time and after.
+    x[fi] = std::max(u, 0.5);
+    const GainMap f = space.Decode(x);
+    const double pf = (f.at("p0") - f.at("p_inf")) * std::exp(-f.at("lambda") * 0.2) + f.at("p_inf");
+    EXPECT_LT(sigma * pf, 20e-6);
+    EXPECT_GT(f.at("lambda"), g.at("lambda"));
   }
+  // The start point is the slowest funnel.
+  EXPECT_EQ(space.Encode(base)[fi], 0.0);
   DecisionOptions freed = d;
   freed.free = {"lambda"};
   EXPECT_THROW(DecisionSpace::Make("ppc-smc", base, freed), InputError);

@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <functional>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 
 #include "pneutune/control/gains.h"
@@ -77,6 +78,9 @@ struct TuneResult {
   ScenarioSet scenarios;
   ControllerSpec start, best;
   ClosedLoopObjective::Detail start_detail, best_detail;
+  /// ppc-smc under --require band: the start gains with the funnel the requirements set, the point
+  /// the search starts from (start_detail keeps the start's own funnel).
+  std::optional<ClosedLoopObjective::Detail> start_in_space_detail;
   OptimizeResult optimization;
   std::size_t threads = 1;  ///< scenario threads of this rank
   std::string fingerprint;
