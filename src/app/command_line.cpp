@@ -29,6 +29,31 @@ void CheckCounts(CLI::App& app) {
   }
   for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) CheckCounts(*sub);
 }
+
+// Whether an option's type name says it takes a path: FILE, DIR, or a file name with an
+// extension ("P.json", "TRACE.csv", "gains.h").
+bool IsPathType(const std::string& type) {
+  if (type == "FILE" || type == "DIR") return true;
+  for (const char* ext : {".csv", ".json", ".h"}) {
+    const std::string e(ext);
+    if (type.size() > e.size() && type.compare(type.size() - e.size(), e.size(), e) == 0) return true;
+  }
+  return false;
+}
+
+// A path given as "" would otherwise pass for "not given" (an optional output skipped) or fail
+// only when the file is opened, after the work: refused while parsing, naming the flag.
+void CheckPaths(CLI::App& app) {
+  for (CLI::Option* o : app.get_options()) {
+    const std::string type = o->get_type_name();
+    if (!IsPathType(type)) continue;
+    const std::string what = type == "DIR" ? "a folder" : "a file name";
+    o->check(CLI::Validator(
+        [what](std::string& s) -> std::string { return s.empty() ? "expected " + what + ", got \"\"" : ""; },
+        "", "path"));
+  }
+  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) CheckPaths(*sub);
+}
 }  // namespace
 
 CLI::Validator NonNegativeFinite() {
@@ -44,6 +69,7 @@ CLI::Validator NonNegativeFinite() {
 int RunCommandLine(CLI::App& app, int argc, char** argv, const std::string& program) {
   RemoveTemporariesOnSignal();  // Ctrl-C during a write leaves no "<out>.tmp.*" behind
   CheckCounts(app);
+  CheckPaths(app);
   const auto commands = [&app] {
     std::string list;
     for (const CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; }))

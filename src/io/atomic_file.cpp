@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "pneutune/io/atomic_file.h"
 
+#include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -62,7 +63,39 @@ extern "C" void RemoveTemporariesAndDie(int sig) {
   sigaction(sig, &dfl, nullptr);
   ::raise(sig);
 }
+// The file a write of `path` replaces: `path`, or the file it names if it is a symbolic link.
+std::string LinkTarget(const std::string& path, bool exists) {
+  struct stat lst {};
+  if (exists && ::lstat(path.c_str(), &lst) == 0 && S_ISLNK(lst.st_mode)) {
+    std::error_code ec;
+    const std::filesystem::path resolved = std::filesystem::canonical(path, ec);
+    if (!ec) return resolved.string();
+  }
+  return path;
+}
+
+std::string TemporaryName(const std::string& target) {
+  return target + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(g_tmp_counter++);
+}
 }  // namespace
+
+std::string ProbeOutputFile(const std::string& path) {
+  struct stat st {};
+  const bool exists = ::stat(path.c_str(), &st) == 0;
+  if (exists && !S_ISREG(st.st_mode) && !S_ISDIR(st.st_mode)) return "";  // written directly
+  // The temporary AtomicFile would write, created and removed at once. A folder can look
+  // writable and still refuse every new file: /proc, /sys and read-only mounts do.
+  const std::string tmp = TemporaryName(LinkTarget(path, exists));
+  int slot = RegisterTemporary(tmp);
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+  const int err = errno;
+  if (fd >= 0) {
+    ::close(fd);
+    ::unlink(tmp.c_str());
+  }
+  Unregister(slot);
+  return fd >= 0 ? std::string() : std::string(std::strerror(err));
+}
 
 void RemoveTemporariesOnSignal() {
   for (int sig : {SIGINT, SIGTERM, SIGHUP}) {
@@ -84,13 +117,8 @@ AtomicFile::AtomicFile(std::string path) : path_(std::move(path)), target_(path_
     if (!f_) throw InputError(path_ + ": cannot open for writing: " + std::strerror(errno));
     return;
   }
-  struct stat lst {};
-  if (exists && ::lstat(path_.c_str(), &lst) == 0 && S_ISLNK(lst.st_mode)) {
-    std::error_code ec;
-    const std::filesystem::path resolved = std::filesystem::canonical(path_, ec);
-    if (!ec) target_ = resolved.string();
-  }
-  tmp_ = target_ + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(g_tmp_counter++);
+  target_ = LinkTarget(path_, exists);
+  tmp_ = TemporaryName(target_);
   f_ = std::fopen(tmp_.c_str(), "wb");
   if (!f_) throw InputError(path_ + ": cannot open for writing: " + std::strerror(errno));
   slot_ = RegisterTemporary(tmp_);

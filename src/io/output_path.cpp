@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <system_error>
 
+#include "pneutune/io/atomic_file.h"
 #include "pneutune/io/error.h"
 
 namespace pneutune {
@@ -38,6 +39,16 @@ void RequireWritableFolder(const std::string& flag, const std::string& path, con
   }
 }
 
+// A writable-looking folder may still refuse a new file (/proc, /sys, a read-only mount): the
+// temporary the atomic writer would use is created and removed.
+void RequireCreatable(const std::string& flag, const std::string& path, const std::string& probe) {
+  const std::string why = ProbeOutputFile(probe);
+  if (!why.empty()) {
+    throw InputError(flag + " " + path + ": cannot create a file in " + FolderOf(probe).string() + ": " +
+                     why + " (choose another " + flag + ")");
+  }
+}
+
 }  // namespace
 
 void CheckOutputFile(const std::string& flag, const std::string& path) {
@@ -47,6 +58,7 @@ void CheckOutputFile(const std::string& flag, const std::string& path) {
     throw InputError(flag + " " + path + ": is a folder, expected a file name");
   }
   RequireWritableFolder(flag, path, FolderOf(path));
+  RequireCreatable(flag, path, path);
 }
 
 void CheckOutputDir(const std::string& flag, const std::string& path) {
@@ -58,6 +70,7 @@ void CheckOutputDir(const std::string& flag, const std::string& path) {
     if (::access(p.c_str(), W_OK | X_OK) != 0) {
       throw InputError(flag + " " + path + ": folder is not writable: " + std::strerror(errno));
     }
+    RequireCreatable(flag, path, (p / ".pneutune-probe").string());
     return;
   }
   // Created on demand (create_directories): the nearest existing ancestor must take it.
@@ -65,6 +78,7 @@ void CheckOutputDir(const std::string& flag, const std::string& path) {
   while (!ancestor.empty() && !fs::exists(ancestor, ec)) ancestor = ancestor.parent_path();
   if (ancestor.empty()) ancestor = p.is_absolute() ? fs::path("/") : fs::path(".");
   RequireWritableFolder(flag, path, ancestor);
+  RequireCreatable(flag, path, (ancestor / ".pneutune-probe").string());
 }
 
 void OutputWrites::ThrowIfFailed() const {

@@ -2,7 +2,8 @@
 # How outputs are written (io/atomic_file.h), seen from the command line: a device or FIFO named
 # as the output is written to, not replaced by a regular file; a symbolic link keeps pointing at
 # its file, which gets the content and keeps its permissions; a run stopped by SIGINT or SIGTERM
-# leaves the previous output as it was and no "<out>.tmp.*" behind.
+# leaves the previous output as it was and no "<out>.tmp.*" behind; an output given as "" is
+# refused naming its flag.
 cmake_minimum_required(VERSION 3.22)
 foreach(var IDENTIFY TUNE SRC WORK)
   if(NOT DEFINED ${var})
@@ -61,7 +62,29 @@ if(NOT mode STREQUAL "600")
   message(FATAL_ERROR "the output's permissions changed from 600 to ${mode}")
 endif()
 
-# 3. Stopped by a signal while the output is being written: a 30,000 s simulation (3e8 samples,
+# 3. An output path given as "" is refused while parsing, naming the flag (it passed for "not
+#    given", or failed only when the file was opened, after the work, naming no flag).
+#    The command ends with the flag; "" is appended here (an empty list element would be dropped).
+function(expect_empty_refused flag)
+  execute_process(COMMAND ${ARGN} "" RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(NOT rc EQUAL 2 OR NOT "${err}" MATCHES "error: ${flag}: expected a (file name|folder), got \"\"")
+    message(FATAL_ERROR "${flag} \"\": expected exit 2 naming ${flag}, got ${rc}: ${out}${err}")
+  endif()
+endfunction()
+expect_empty_refused(--out "${IDENTIFY}" replay --plant "${plant}" --input "${log}" --out)
+expect_empty_refused(--out "${IDENTIFY}" fit --plant "${plant}" --log "${log}" --out)
+expect_empty_refused(--report "${IDENTIFY}" fit --plant "${plant}" --log "${log}" --report)
+expect_empty_refused(--plot "${IDENTIFY}" fit --plant "${plant}" --log "${log}" --plot)
+expect_empty_refused(--out "${TUNE}" simulate --plant "${plant}" --gains "${gains}" --out)
+expect_empty_refused(--metrics "${TUNE}" simulate --plant "${plant}" --gains "${gains}" --metrics)
+expect_empty_refused(--out "${TUNE}" optimize --plant "${plant}" --out)
+expect_empty_refused(--checkpoint "${TUNE}" optimize --plant "${plant}" --out "${WORK}/g.json" --checkpoint)
+expect_empty_refused(--out-dir "${TUNE}" compare --plant "${plant}" --gains "${gains}" --out-dir)
+expect_empty_refused(--header "${TUNE}" export --gains "${gains}" --header)
+expect_empty_refused(--json "${TUNE}" export --gains "${gains}" --json)
+expect_empty_refused(--plant "${TUNE}" export --gains "${gains}" --json "${WORK}/g.json" --plant)
+
+# 4. Stopped by a signal while the output is being written: a 30,000 s simulation (3e8 samples,
 #    minutes) stopped after 2 s; the previous output stays, no temporary is left.
 find_program(TIMEOUT timeout)
 if(NOT TIMEOUT)

@@ -42,6 +42,12 @@ class AtomicFile {
 /// handlers installed later (a cooperative stop) take precedence while they are installed.
 void RemoveTemporariesOnSignal();
 
+/// Tries the one step of writing `path` that fails on a folder refusing new files (/proc, /sys,
+/// a read-only mount): creates and removes the temporary an AtomicFile of `path` would write.
+/// Returns "" if it could (or if `path` is a device or FIFO, which is written directly), else the
+/// reason (strerror). Writes nothing else.
+std::string ProbeOutputFile(const std::string& path);
+
 /// Writes `content` to `path` atomically.
 void WriteFileAtomic(const std::string& path, const std::string& content);
 

@@ -11,11 +11,14 @@
 namespace pneutune {
 
 /// Throws InputError "<flag> <path>: ..." unless a file can be created at `path`: its folder
-/// exists, is a folder and is writable, and `path` is not itself a folder. ("" is not checked.)
+/// exists, is a folder and is writable, `path` is not itself a folder, and the temporary the
+/// atomic writer would use can be created there (ProbeOutputFile: /proc and /sys refuse it).
+/// ("" is not checked: an option given as "" is refused by the command line, command_line.h.)
 void CheckOutputFile(const std::string& flag, const std::string& path);
 
 /// Throws InputError "<flag> <path>: ..." unless `path` is a writable folder or can be created:
-/// the nearest existing ancestor must be a writable folder, and nothing on the way a file.
+/// the nearest existing ancestor must be a writable folder that takes a new file, and nothing on
+/// the way a file.
 void CheckOutputDir(const std::string& flag, const std::string& path);
 
 /// Collects the failures of independent outputs so that one failing write never drops another:
