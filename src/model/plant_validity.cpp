@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "pneutune/model/plant_validity.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 
@@ -54,6 +55,27 @@ PlantProblem CheckPlant(const PlantParams<double>& p) {
   c.Finite("valve.u_max", va.u_max);
   if (!(va.u_max > va.u_min))
     c.Fail("valve.u_max", "a number > u_min (" + Shortest(va.u_min) + ")", va.u_max);
+  // Plausibility. The valve's null (u_eff = clip(u) + u_bias = 0) is at u = −u_bias, a command
+  // the DAC must be able to give: a valve it cannot hold at null is not a servo valve, and an
+  // offset beyond the DAC range is a unit slip (mV for V) rather than a null offset.
+  if (!(-va.u_bias >= va.u_min && -va.u_bias <= va.u_max)) {
+    c.Fail("valve.u_bias",
+           "a number in [-u_max, -u_min] = [" + Shortest(-va.u_max) + ", " + Shortest(-va.u_min) +
+               "] V (the valve's null, u = -u_bias, must be a command the DAC can give)",
+           va.u_bias);
+  }
+  // The steady pressure at a full command, K_air·max|u_eff|, is a pressure difference across the
+  // piston and so cannot exceed the supply pressure. Pneumatic supplies stay below about 1.6 MPa
+  // (16 bar); kMaxPressureSpan is ten times that, to leave room for a fit that absorbs an error
+  // of the piston area S_d into K_air, while 1e300 (or a unit slip, Pa/mV) is still refused.
+  const double u_eff_max = std::max(std::abs(va.u_min + va.u_bias), std::abs(va.u_max + va.u_bias));
+  if (std::isfinite(va.K_air) && !(va.K_air * u_eff_max <= kMaxPressureSpan)) {
+    c.Fail("valve.K_air",
+           "a number <= " + Shortest(kMaxPressureSpan / u_eff_max) + " Pa/V (K_air·" + Shortest(u_eff_max) +
+               " V at the full command must stay within " + Shortest(kMaxPressureSpan) +
+               " Pa, 10 times a pneumatic supply pressure)",
+           va.K_air);
+  }
 
   const auto& fr = p.friction;
   c.Positive("friction.sigma0", fr.sigma0);

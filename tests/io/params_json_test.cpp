@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -14,6 +16,7 @@
 #include "pneutune/io/atomic_file.h"
 #include "pneutune/io/error.h"
 #include "pneutune/io/json_fields.h"
+#include "pneutune/model/plant_validity.h"
 
 namespace pneutune {
 namespace {
@@ -75,6 +78,9 @@ TEST_F(ParamsJson, RoundTripIsExact) {
       x *= std::exp2(8.0 * unit(rng) - 4.0) * (1.0 + 1e-3 * unit(rng));  // arbitrary mantissas
     }
     p.valve.u_bias = 0.01 * (unit(rng) - 0.5);
+    // Within the plausible pressure span at a full command (CheckPlant).
+    const double u_full = std::max(std::abs(p.valve.u_min), std::abs(p.valve.u_max)) + 0.005;
+    p.valve.K_air = std::min(p.valve.K_air, 0.5 * kMaxPressureSpan / u_full);
     p.friction.Fs = p.friction.Fc * (1.0 + unit(rng));
     if (trial == 0) p.valve.u_bias = -0.0;  // the sign of zero survives too
     if (trial == 1) p.stage.m = std::numeric_limits<double>::denorm_min();

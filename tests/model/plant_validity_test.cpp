@@ -25,6 +25,12 @@ TEST(PlantValidity, Table2AndItsLimitCasesAreValid) {
   p.friction.sigma1 = 0.0;
   p.friction.sigma2 = 0.0;
   EXPECT_TRUE(CheckPlant(p).ok()) << CheckPlant(p).key;
+  // The plausibility limits' edges: the null at a DAC limit, the full pressure span.
+  p.valve.u_bias = -5.0;
+  EXPECT_TRUE(CheckPlant(p).ok()) << CheckPlant(p).key;
+  p.valve.u_bias = 0.0;
+  p.valve.K_air = kMaxPressureSpan / 5.0;
+  EXPECT_TRUE(CheckPlant(p).ok()) << CheckPlant(p).key;
 }
 
 TEST(PlantValidity, EachImpossibleParameterIsNamed) {
@@ -41,6 +47,21 @@ TEST(PlantValidity, EachImpossibleParameterIsNamed) {
       {"valve.K_air", "a number > 0", [](auto& p) { p.valve.K_air = 0.0; }},
       {"valve.u_bias", "a finite number", [](auto& p) { p.valve.u_bias = INFINITY; }},
       {"valve.u_max", "a number > u_min (5)", [](auto& p) { p.valve.u_min = 5.0; }},
+      {"valve.u_bias",
+       "a number in [-u_max, -u_min] = [-5, 5] V (the valve's null, u = -u_bias, must be a command the DAC "
+       "can give)",
+       [](auto& p) { p.valve.u_bias = 100.0; }},
+      {"valve.K_air",
+       "a number <= 3200000 Pa/V (K_air·5 V at the full command must stay within 1.6e+07 Pa, 10 times a "
+       "pneumatic supply pressure)",
+       [](auto& p) { p.valve.K_air = 1e300; }},
+      {"valve.K_air",
+       "a number <= 1600000 Pa/V (K_air·10 V at the full command must stay within 1.6e+07 Pa, 10 times a "
+       "pneumatic supply pressure)",
+       [](auto& p) {
+         p.valve.K_air = 2e6;  // plausible for ±5 V, not for a bias that makes u_eff reach 10 V
+         p.valve.u_bias = 5.0;
+       }},
       {"friction.sigma0", "a number > 0", [](auto& p) { p.friction.sigma0 = 0.0; }},
       {"friction.sigma2", "a number >= 0", [](auto& p) { p.friction.sigma2 = -1.0; }},
       {"friction.Fc", "a number >= 0", [](auto& p) { p.friction.Fc = -0.1; }},

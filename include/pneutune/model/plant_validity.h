@@ -18,9 +18,15 @@ struct PlantProblem {
   bool ok() const { return key.empty(); }
 };
 
+/// Largest plausible pressure difference across the piston [Pa]: 10 times a pneumatic supply
+/// pressure (1.6 MPa), so that K_air·max|u_eff| at a full command stays within it.
+inline constexpr double kMaxPressureSpan = 1.6e7;
+
 /// Every parameter finite; m, S_d, K_air, σ0, Fs, vs, n, vb, τ_hp, τ_hn, τ_h0, v_zero > 0;
 /// k, T_air, σ1, σ2, Fc, T ≥ 0; u_max > u_min; Fs ≥ Fc (g(v, h) and the film's K_f need it).
-/// Fc = 0 (no Coulomb level) and T_air = 0 (an ideal valve) are allowed.
+/// Fc = 0 (no Coulomb level) and T_air = 0 (an ideal valve) are allowed. Plausibility: the
+/// valve's null u = −u_bias within [u_min, u_max]; K_air·max(|u_min + u_bias|, |u_max + u_bias|)
+/// <= kMaxPressureSpan.
 PlantProblem CheckPlant(const PlantParams<double>& p);
 
 }  // namespace pneutune
