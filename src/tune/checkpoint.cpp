@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "pneutune/tune/checkpoint.h"
 
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 
@@ -12,6 +13,7 @@ namespace pneutune::tune {
 namespace {
 constexpr const char* kFormat = "pneutune-tune checkpoint";
 constexpr int kFormatVersion = 1;
+constexpr double kMaxEvaluations = 2e9;  // two stages of at most 1e9 evaluations each
 }  // namespace
 
 std::string Fingerprint(const std::string& text) {
@@ -54,9 +56,11 @@ Checkpoint ReadCheckpoint(const std::string& path) {
   if (c.state.stage != "global" && c.state.stage != "local" && c.state.stage != "done") {
     r.Fail("stage", "global, local or done", "'" + c.state.stage + "'");
   }
+  // A run counts at most its two stages' budgets, each at most 1e9 (OptimizeOptions::Validate):
+  // a larger count is no count this program wrote, and 1e12 would be resumed as it stands.
   const double evals = r.Number("evaluations");
-  if (!(evals >= 0) || evals != static_cast<double>(static_cast<std::size_t>(evals))) {
-    r.Fail("evaluations", "a count >= 0", FormatDouble(evals));
+  if (!(evals >= 0 && evals <= kMaxEvaluations) || evals != std::floor(evals)) {
+    r.Fail("evaluations", "a whole number from 0 to " + FormatDouble(kMaxEvaluations), FormatDouble(evals));
   }
   c.state.evaluations = static_cast<std::size_t>(evals);
   r.Allow("best_x");
@@ -69,8 +73,19 @@ Checkpoint ReadCheckpoint(const std::string& path) {
     }
     c.state.best_x.push_back(v.get<double>());
   }
+  // The cost is a sum of ITAE values (∫ t·|e| dt >= 0) and the penalized cost adds penalties >= 0
+  // to it: a negative or non-finite one would win every comparison of the resumed run.
   c.state.best_cost = r.Number("best_cost");
+  if (!(std::isfinite(c.state.best_cost) && c.state.best_cost >= 0.0)) {
+    r.Fail("best_cost", "a finite cost >= 0 (a sum of ITAE values)", FormatDouble(c.state.best_cost));
+  }
   c.state.best_penalized = r.Number("best_penalized");
+  if (!(std::isfinite(c.state.best_penalized) && c.state.best_penalized >= c.state.best_cost)) {
+    r.Fail("best_penalized",
+           "a finite number >= best_cost (" + FormatDouble(c.state.best_cost) +
+               "; the cost plus penalties >= 0)",
+           FormatDouble(c.state.best_penalized));
+  }
   c.state.best_feasible = r.Bool("best_feasible", false);
   if (r.Has("info")) c.info = j.at("info");
   r.Allow("info");

@@ -82,6 +82,17 @@ TEST(CheckpointTest, MalformedFilesAreInputErrorsNamingTheKey) {
       R"({"format": "pneutune-tune checkpoint", "format_version": 1, "fingerprint": "x", "stage": "local",
                  "evaluations": 3, "best_cost": 1, "best_penalized": 1})",
       "best_x");
+  // Numbers this program never writes: a negative or huge cost, a count beyond any budget.
+  const std::string head =
+      R"({"format": "pneutune-tune checkpoint", "format_version": 1, "fingerprint": "x", "stage": "local", )";
+  expect_error(head + R"("evaluations": 3, "best_x": [0.5], "best_cost": -1, "best_penalized": 1})",
+               "bad.json: best_cost: expected a finite cost >= 0");
+  expect_error(head + R"("evaluations": 3, "best_x": [0.5], "best_cost": 1, "best_penalized": 0.5})",
+               "bad.json: best_penalized: expected a finite number >= best_cost (1");
+  expect_error(head + R"("evaluations": 1e12, "best_x": [0.5], "best_cost": 1, "best_penalized": 1})",
+               "bad.json: evaluations: expected a whole number from 0 to 2e+09, got 1e+12");
+  expect_error(head + R"("evaluations": -1, "best_x": [0.5], "best_cost": 1, "best_penalized": 1})",
+               "bad.json: evaluations: expected a whole number");
   expect_error("{not json", "bad.json");
 }
 
