@@ -58,6 +58,12 @@ bool IsIdentifier(const std::string& s) {
   return true;
 }
 
+// C reserves every identifier that starts with '_' and an uppercase letter or a second '_'
+// (C99 7.1.3) for the implementation; a macro with such a name may clash with the compiler's.
+bool IsReserved(const std::string& s) {
+  return s.size() >= 2 && s[0] == '_' && (s[1] == '_' || std::isupper(static_cast<unsigned char>(s[1])));
+}
+
 std::string Comment(std::string_view key, ControllerKind kind) {
   for (const auto& d : kDocs) {
     if (d.key != key) continue;
@@ -252,8 +258,21 @@ std::string MakeGainsHeader(const ControllerSpec& spec, const ExportProvenance& 
     throw InputError("prefix: expected the start of a C identifier (letters, digits, _), got \"" +
                      opt.prefix + "\"");
   }
+  // A prefix "_" makes every macro "_" + an uppercase name: reserved like a prefix "_X".
+  if (IsReserved(opt.prefix) || opt.prefix == "_") {
+    throw InputError(
+        "prefix: expected a prefix that does not start with '_' and an uppercase letter or "
+        "'_' (C reserves such names; every macro is the prefix and an uppercase name), got \"" +
+        opt.prefix + "\"");
+  }
   const std::string guard = opt.guard.empty() ? opt.prefix + "GAINS_H" : opt.guard;
   if (!IsIdentifier(guard)) throw InputError("guard: expected a C identifier, got \"" + guard + "\"");
+  if (IsReserved(guard)) {
+    throw InputError(
+        "guard: expected a C identifier that does not start with '_' and an uppercase letter "
+        "or '_' (C reserves such names), got \"" +
+        guard + "\"");
+  }
   const std::string kind(spec.name());
   const std::vector<ExportedConstant> constants = ExportedConstants(spec, model, opt);
   std::string h;

@@ -79,6 +79,30 @@ TEST(ExportHeader, CommentsCannotBeClosedFromTheSourcePath) {
                InputError);
 }
 
+TEST(ExportHeader, ReservedIdentifiersAreRefused) {
+  const ExportProvenance p = Prov();
+  const ControllerSpec spec{PdD2Gains{}};
+  for (const char* prefix : {"_", "_X", "__", "__x"}) {  // "_" + "GAINS_H" is "_GAINS_H"
+    try {
+      MakeGainsHeader(spec, p, ExportOptions{prefix, ""});
+      ADD_FAILURE() << "prefix accepted: " << prefix;
+    } catch (const InputError& e) {
+      EXPECT_EQ(std::string(e.what()).rfind("prefix: ", 0), 0u) << e.what();
+    }
+  }
+  for (const char* guard : {"_GAINS_H", "__GAINS_H"}) {
+    try {
+      MakeGainsHeader(spec, p, ExportOptions{"OK_", guard});
+      ADD_FAILURE() << "guard accepted: " << guard;
+    } catch (const InputError& e) {
+      EXPECT_EQ(std::string(e.what()).rfind("guard: ", 0), 0u) << e.what();
+    }
+  }
+  // A leading '_' and a lowercase letter is not reserved for macros; nor is an inner "__".
+  EXPECT_NO_THROW(MakeGainsHeader(spec, p, ExportOptions{"_p", ""}));
+  EXPECT_NO_THROW(MakeGainsHeader(spec, p, ExportOptions{"OK_", "my_gains_h"}));
+}
+
 TEST(ExportHeader, CDoubleLiterals) {
   EXPECT_EQ(CDoubleLiteral(20.0), "20.0");
   EXPECT_EQ(CDoubleLiteral(-5.0), "-5.0");
