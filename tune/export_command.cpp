@@ -37,8 +37,9 @@ std::optional<double> TunedDt(const GainsFile& g) {
   const nlohmann::json& tu = t["tuning"];
   if (!tu.contains("experiment") || !tu["experiment"].is_object()) return std::nullopt;
   const nlohmann::json& x = tu["experiment"];
-  if (!x.contains("dt_s") || !x["dt_s"].is_number()) return std::nullopt;
-  const double dt = x["dt_s"].get<double>();
+  if (!x.contains("dt_s")) return std::nullopt;
+  // A dt_s that is there but no number (a string, null) is refused, not taken for "untuned".
+  const double dt = JsonObjectReader(x, g.path, "tuning.experiment").Number("dt_s");
   if (!(std::isfinite(dt) && dt > 0.0)) {
     throw InputError(g.path + ": tuning.experiment.dt_s: expected a sample period > 0 [s], got " +
                      FormatDouble(dt));
