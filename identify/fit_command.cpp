@@ -11,6 +11,7 @@
 #include <memory>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "commands.h"
@@ -171,6 +172,22 @@ void RunFit(const FitArgs& a) {
     throw InputError("--plot: must differ from --out (" + a.out + ")");
   if (!a.plot.empty() && !a.report.empty() && SameFile(a.plot, a.report))
     throw InputError("--plot: must differ from --report (" + a.report + ")");
+  // Nor may --out or --report be one of the files --plot writes, nor a plot file an input.
+  if (!a.plot.empty()) {
+    std::vector<std::string> plotted = a.logs;
+    plotted.insert(plotted.end(), a.validate.begin(), a.validate.end());
+    for (const FitPlotNames& n : FitPlotFiles(a.plot, plotted)) {
+      for (const std::string& f : {n.csv, n.svg, n.script}) {
+        RefuseOverwrite(f, inputs);
+        for (const auto& [flag, path] : {std::pair{"--out", a.out}, std::pair{"--report", a.report}}) {
+          if (!path.empty() && SameFile(path, f)) {
+            throw InputError(std::string(flag) + " " + path + ": is a file --plot " + a.plot +
+                             " writes (the plots of " + n.stem + "); choose another " + flag + " or --plot");
+          }
+        }
+      }
+    }
+  }
   // Fail fast: every output is checked writable before the fit starts.
   CheckOutputFile("--out", a.out);
   CheckOutputFile("--report", a.report);
@@ -206,11 +223,15 @@ void RunFit(const FitArgs& a) {
     if (!plots.note.empty()) r.warnings.push_back("plot: " + plots.note);
   }
   const std::string report = FormatFitReport(r);
-  std::fputs(report.c_str(), stdout);
-  std::fflush(stdout);
   // A failure to write one output never drops another: all are tried, then the failures reported.
   OutputWrites writes;
   if (!a.report.empty()) writes.Write([&] { WriteFileAtomic(a.report, report); });
+  // --quiet with --report: the report goes to its file only (printed all the same if that failed,
+  // so that it is never lost).
+  if (!a.quiet || a.report.empty() || !writes.failures().empty()) {
+    std::fputs(report.c_str(), stdout);
+    std::fflush(stdout);
+  }
 
   if (!r.ok) {
     // The report (and the plots) of a failed fit are written all the same: they show why it
@@ -346,7 +367,9 @@ void AddFitCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--numeric-diff", a->numeric_diff,
                 "Central numeric differences instead of Jets (slow; for comparison)");
-  cmd->add_flag("--quiet", a->quiet, "No progress on stderr (the results are still printed)");
+  cmd->add_flag("--quiet", a->quiet,
+                "No progress on stderr; the report is still printed, unless --report takes it (then only "
+                "that file has it)");
   cmd->callback([a, profile_option] {
     a->profile_given = profile_option->count() > 0;
     RunFit(*a);

@@ -38,6 +38,18 @@ std::string ShellQuote(const std::string& s) {
 
 }  // namespace
 
+std::vector<FitPlotNames> FitPlotFiles(const std::string& dir, const std::vector<std::string>& log_paths) {
+  std::set<std::string> used;
+  std::vector<FitPlotNames> out;
+  for (std::size_t i = 0; i < log_paths.size(); ++i) {
+    const std::string stem = Stem(log_paths[i], i, used);
+    const std::filesystem::path d(dir);
+    out.push_back({stem, (d / (stem + "-fit.csv")).string(), (d / (stem + "-fit.svg")).string(),
+                   (d / (stem + "-fit.gp")).string()});
+  }
+  return out;
+}
+
 bool GnuplotAvailable() { return std::system("command -v gnuplot >/dev/null 2>&1") == 0; }
 
 PlotOutcome WriteFitPlots(const std::string& dir, const std::vector<LogData>& logs,
@@ -47,13 +59,15 @@ PlotOutcome WriteFitPlots(const std::string& dir, const std::vector<LogData>& lo
   std::filesystem::create_directories(dir, ec);
   if (ec) throw InputError("--plot " + dir + ": cannot create the directory: " + ec.message());
   const bool gnuplot = GnuplotAvailable();
-  std::set<std::string> used;
+  std::vector<std::string> paths;
+  for (const LogData& log : logs) paths.push_back(log.path);
+  const std::vector<FitPlotNames> names = FitPlotFiles(dir, paths);
   for (std::size_t i = 0; i < logs.size() && i < stats.size(); ++i) {
     const LogData& log = logs[i];
     const LogFitStats& st = stats[i];
-    const std::string stem = Stem(log.path, i, used);
-    const std::string csv_path = (std::filesystem::path(dir) / (stem + "-fit.csv")).string();
-    const std::string svg_path = (std::filesystem::path(dir) / (stem + "-fit.svg")).string();
+    const std::string& stem = names[i].stem;
+    const std::string& csv_path = names[i].csv;
+    const std::string& svg_path = names[i].svg;
     {
       CsvWriter csv(csv_path, {"t", "y", "y_fit", "y_segments", "residual", "residual_segments"});
       // At most ~5000 points per plot: every k-th sample.
@@ -84,7 +98,7 @@ PlotOutcome WriteFitPlots(const std::string& dir, const std::vector<LogData>& lo
        << " skip 1 using 1:($5*1e6) with lines lw 1 title 'residual (free run)', '' "
        << "skip 1 using 1:($6*1e6) with lines lw 1 title 'residual (segments)'\n"
        << "unset multiplot\n";
-    const std::string script = (std::filesystem::path(dir) / (stem + "-fit.gp")).string();
+    const std::string& script = names[i].script;
     WriteFileAtomic(script, gp.str());
     const int rc = std::system(("gnuplot " + ShellQuote(script) + " 2>/dev/null").c_str());
     if (rc != 0) {

@@ -74,20 +74,35 @@ foreach(check "logs;0;format;units=t=ms,u=V,y=mm,r=mm,p=Pa" "logs;0;format;separ
   endif()
 endforeach()
 
-# ---- one failed output does not drop the other: --report cannot be created (a path in /proc
-# passes the folder check as root, then fails), --out must still be written and the exit non-zero.
-run(probe replay --plant "${plant}" --input "${si}" --out /proc/pneutune-probe.csv)
-if(probe_out MATCHES "folder /proc is not writable")
-  message(STATUS "not root: /proc is refused up front, so the late-failure case cannot be made here (the "
-                 "other checks ran)")
+# ---- fit --quiet --report F: the report goes to F only, not also to the console
+run(quiet fit --plant "${plant}" --log "${si}" --free K_air,sigma2 --out "${WORK}/quiet.json"
+    --report "${WORK}/quiet-report.txt" --quiet)
+if(NOT quiet_rc EQUAL 0 OR NOT EXISTS "${WORK}/quiet-report.txt")
+  message(FATAL_ERROR "fit --quiet --report: exit ${quiet_rc}:\n${quiet_out}")
+endif()
+file(READ "${WORK}/quiet-report.txt" quiet_report)
+if(quiet_out MATCHES "free set: " OR NOT quiet_report MATCHES "free set: ")
+  message(FATAL_ERROR "fit --quiet --report: the report belongs in the file only; printed:\n${quiet_out}")
+endif()
+
+# ---- one failed output does not drop the other: --report /dev/full passes the up-front checks (a
+# device is written directly; as root its folder /dev is writable) and fails on the write; --out must
+# still be written and the exit non-zero. (A path in /proc served once; it is now refused up front.)
+run(probe replay --plant "${plant}" --input "${si}" --out /dev/full)
+if(NOT EXISTS /dev/full OR probe_out MATCHES "folder /dev is not writable")
+  message(STATUS "not root or no /dev/full: the late-failure case cannot be made here (the other checks ran)")
 else()
   run(partial fit --plant "${plant}" --log "${si}" --free K_air,sigma2 --out "${WORK}/partial.json"
-      --report /proc/pneutune-report.txt --quiet)
-  if(partial_rc EQUAL 0 OR NOT partial_out MATCHES "/proc/pneutune-report.txt: cannot open for writing")
+      --report /dev/full --quiet)
+  if(partial_rc EQUAL 0 OR NOT partial_out MATCHES "/dev/full: write failed")
     message(FATAL_ERROR "a failed --report: exit ${partial_rc}, expected non-zero naming it:\n${partial_out}")
   endif()
   if(NOT EXISTS "${WORK}/partial.json")
     message(FATAL_ERROR "a failed --report dropped --out:\n${partial_out}")
+  endif()
+  # --quiet with --report prints the report only when writing it failed: here it did.
+  if(NOT partial_out MATCHES "free set: ")
+    message(FATAL_ERROR "a failed --report under --quiet: the report was lost (not printed either):\n${partial_out}")
   endif()
 endif()
 message(STATUS "log formats: ms/mm/';'/comment log read as its SI original, provenance recorded")

@@ -15,6 +15,15 @@ struct PlotOutcome {
   std::string note;                ///< why nothing was drawn (gnuplot missing, a gnuplot error)
 };
 
+/// The files WriteFitPlots writes for one log (the SVG and the script only with gnuplot).
+struct FitPlotNames {
+  std::string stem, csv, svg, script;
+};
+
+/// The files of each log, in order (fit logs, then validation logs), as WriteFitPlots names them:
+/// DIR/<stem>-fit.{csv,svg,gp}, <stem> the log's file stem made unique. Writes nothing.
+std::vector<FitPlotNames> FitPlotFiles(const std::string& dir, const std::vector<std::string>& log_paths);
+
 /// True if a `gnuplot` executable is on PATH.
 bool GnuplotAvailable();
 
