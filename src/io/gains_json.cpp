@@ -58,6 +58,14 @@ void ValidateGains(const ControllerSpec& spec, const std::string& source) {
 }
 
 ControllerSpec GainsFromJson(const nlohmann::json& j, const std::string& source) {
+  // A plant file given for a gains file would be refused as "controller: expected a string":
+  // say what it is instead (the reverse is in params_json.cpp).
+  if (j.is_object() && !j.contains("controller") && !j.contains("gains") &&
+      (j.contains("stage") || j.contains("valve") || j.contains("friction"))) {
+    throw InputError(
+        source +
+        ": is a plant file (top-level stage, valve, friction), not a gains file (controller, gains)");
+  }
   JsonObjectReader top(j, source, "");
   const std::string kind = top.String("controller");
   ControllerSpec spec;

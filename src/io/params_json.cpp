@@ -57,6 +57,14 @@ void ValidatePlant(const PlantParams<double>& p, const std::string& source) {
 }
 
 PlantParams<double> PlantFromJson(const nlohmann::json& j, const std::string& source) {
+  // A gains file given for a plant file would be refused as "controller: unknown key": say what it
+  // is instead (the reverse is in gains_json.cpp).
+  if (j.is_object() && !j.contains("stage") && !j.contains("valve") && !j.contains("friction") &&
+      (j.contains("controller") || j.contains("gains"))) {
+    throw InputError(
+        source +
+        ": is a gains file (top-level controller, gains), not a plant file (stage, valve, friction)");
+  }
   RejectUnknownKeys(j, source);
   JsonObjectReader top(j, source, "");
   PlantParams<double> p;
