@@ -165,6 +165,15 @@ Experiment ExperimentFromJson(const nlohmann::json& j, const std::string& source
     r.Fail("trajectory_csv", "a CSV file (reference is \"trajectory\")", "nothing");
   }
   ValidateExperiment(x, source);
+  // The metrics take the steady-state window from the end of the run, never before the step
+  // (MetricsAccumulator): a window asked for here that is longer is refused, not shortened unsaid.
+  const double after_step = x.duration - x.step_time;
+  if (j.contains("steady_window_s") && x.metrics.steady_window > after_step) {
+    r.Fail("steady_window_s",
+           "a number <= duration_s - step_time_s = " + FormatDouble(after_step) +
+               " s (the window ends the run and must start after the step)",
+           FormatDouble(x.metrics.steady_window));
+  }
   return x;
 }
 

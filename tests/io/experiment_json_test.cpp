@@ -97,6 +97,12 @@ TEST(ExperimentJson, BadValuesNameTheKey) {
   EXPECT_NE(ErrorOf({{"reference", "trajectory"}}).find("trajectory_csv: expected a CSV file"),
             std::string::npos);
   EXPECT_NE(ErrorOf({{"dt", 1e-4}}).find("e.json: dt: unknown key"), std::string::npos);
+  // A steady-state window longer than the run after the step was shortened to it without a word.
+  EXPECT_NE(ErrorOf({{"steady_window_s", 10.0}})
+                .find("e.json: steady_window_s: expected a number <= duration_s - step_time_s = 2 s"),
+            std::string::npos)
+      << ErrorOf({{"steady_window_s", 10.0}});
+  EXPECT_NO_THROW(ExperimentFromJson({{"steady_window_s", 2.0}}, "e.json", ""));
   EXPECT_NE(ErrorOf({{"metrics_signal", "noisy"}}).find("metrics_signal: expected \"true\" or \"measured\""),
             std::string::npos);
 }

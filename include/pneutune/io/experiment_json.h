@@ -19,7 +19,8 @@ namespace pneutune {
 void ValidateExperiment(const Experiment& exp, const std::string& source);
 
 /// Parses on top of `base` (defaults when absent) and validates. Relative trajectory paths are
-/// resolved against `base_dir`.
+/// resolved against `base_dir`. A steady_window_s given in `j` must fit after the step
+/// (<= duration_s − step_time_s); the default is shortened to fit, as the metrics file records.
 Experiment ExperimentFromJson(const nlohmann::json& j, const std::string& source, const std::string& base_dir,
                               const Experiment& base = {});
 Experiment ReadExperimentFile(const std::string& path);
