@@ -248,6 +248,9 @@ void RunFit(const FitArgs& a) {
     nlohmann::json extra = plant.extra;
     nlohmann::json fit = FitSectionJson(r, std::string("pneutune-identify ") + kVersion);
     fit["initial_plant"] = {{"file", a.plant}, {"sha256", Sha256File(a.plant)}};
+    // options.threads is what the fit ran with (--threads, or every core); beside it the cores
+    // the machine has, so that a --threads above them shows.
+    fit["options"]["threads_available"] = std::thread::hardware_concurrency();
     // How each log was read (units, separator, comments): per-log provenance.
     for (std::size_t i = 0; i < logs.size() && i < fit["logs"].size(); ++i)
       fit["logs"][i]["format"] = LogFormatJson(logs[i], a.log_format);
@@ -359,7 +362,10 @@ void AddFitCommand(CLI::App& app) {
   cmd->add_option("--max-iterations", a->max_iterations, "Ceres iterations per stage")
       ->type_name("N")
       ->capture_default_str();
-  cmd->add_option("--threads", a->threads, "Threads for the residual evaluation (0 = all cores)")
+  cmd->add_option("--threads", a->threads,
+                  "Threads for the residual evaluation (0 = all cores; more than the cores is taken, with a "
+                  "note; the fit "
+                  "section records options.threads and options.threads_available)")
       ->type_name("N")
       ->capture_default_str();
   cmd->add_option("--max-step", a->max_step, "Longest simulator sub-step [s]")->capture_default_str();

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <exception>
 #include <iostream>
+#include <thread>
 
 #include "pneutune/io/atomic_file.h"
 #include "pneutune/io/error.h"
@@ -54,6 +55,26 @@ void CheckPaths(CLI::App& app) {
   }
   for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) CheckPaths(*sub);
 }
+
+// More threads than cores is allowed (they share the cores, the results are the same) but is
+// likely a mistake copied from another machine: noted on stderr while parsing, before the work.
+void NoteThreads(CLI::App& app, const std::string& program) {
+  for (CLI::Option* o : app.get_options()) {
+    if (!o->check_lname("threads")) continue;
+    o->check(CLI::Validator(
+        [program](std::string& s) -> std::string {
+          const unsigned cores = std::thread::hardware_concurrency();
+          unsigned long long n = 0;
+          if (cores > 0 && CLI::detail::lexical_cast(s, n) && n > cores) {
+            std::cerr << program << ": note: --threads " << s << " exceeds the " << cores
+                      << " cores of this machine; the threads share them\n";
+          }
+          return "";
+        },
+        "", "threads"));
+  }
+  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) NoteThreads(*sub, program);
+}
 }  // namespace
 
 CLI::Validator NonNegativeFinite() {
@@ -70,6 +91,7 @@ int RunCommandLine(CLI::App& app, int argc, char** argv, const std::string& prog
   RemoveTemporariesOnSignal();  // Ctrl-C during a write leaves no "<out>.tmp.*" behind
   CheckCounts(app);
   CheckPaths(app);
+  NoteThreads(app, program);
   const auto commands = [&app] {
     std::string list;
     for (const CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; }))

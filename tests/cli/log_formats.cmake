@@ -85,6 +85,20 @@ if(quiet_out MATCHES "free set: " OR NOT quiet_report MATCHES "free set: ")
   message(FATAL_ERROR "fit --quiet --report: the report belongs in the file only; printed:\n${quiet_out}")
 endif()
 
+# ---- --threads above the machine's cores: taken, with a note; the fit records both numbers
+cmake_host_system_information(RESULT cores QUERY NUMBER_OF_LOGICAL_CORES)
+math(EXPR many "2 * ${cores} + 1")
+run(many fit --plant "${plant}" --log "${si}" --free K_air,sigma2 --out "${WORK}/many.json" --threads ${many})
+if(NOT many_rc EQUAL 0 OR NOT many_out MATCHES "note: --threads ${many} exceeds the [0-9]+ cores of this machine")
+  message(FATAL_ERROR "fit --threads ${many} on ${cores} cores: exit ${many_rc}, expected a note:\n${many_out}")
+endif()
+file(READ "${WORK}/many.json" many_json)
+string(JSON many_threads GET "${many_json}" fit options threads)
+string(JSON many_available GET "${many_json}" fit options threads_available)
+if(NOT many_threads EQUAL many OR NOT many_available GREATER 0)
+  message(FATAL_ERROR "fit.options: threads ${many_threads} (expected ${many}), threads_available ${many_available}")
+endif()
+
 # ---- one failed output does not drop the other: --report /dev/full passes the up-front checks (a
 # device is written directly; as root its folder /dev is writable) and fails on the write; --out must
 # still be written and the exit non-zero. (A path in /proc served once; it is now refused up front.)

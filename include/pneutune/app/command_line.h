@@ -23,7 +23,8 @@ void SetExitCode(int code);
 /// the program's exit code. `program` prefixes every message ("pneutune-fit: error: ...").
 /// Options whose type name is "N" (counts, seeds) take whole numbers >= 0 only: CLI11 would read
 /// "-1" into an unsigned option as 2^64 − 1. Options whose type name is a path (FILE, DIR,
-/// "X.csv", "X.json", "X.h") refuse an empty value, naming the flag.
+/// "X.csv", "X.json", "X.h") refuse an empty value, naming the flag. A --threads above the
+/// machine's cores is taken, with a note on stderr.
 int RunCommandLine(CLI::App& app, int argc, char** argv, const std::string& program);
 
 /// A finite number >= 0 ("nan" and "-1" refused, naming the flag): limits where 0 means "off".
