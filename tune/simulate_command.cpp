@@ -56,6 +56,11 @@ class CsvTrace : public TraceSink {
   CsvWriter csv_;
 };
 
+// The chattering index the consoles print [V/s]: the total variation of u per second of run.
+double ChatteringPerSecond(const Experiment& x, const Metrics& m) {
+  return x.duration > 0 ? m.chattering_V / x.duration : 0.0;
+}
+
 void PrintMetrics(const ControllerSpec& spec, const Experiment& x, const ClosedLoopResult& res) {
   const Metrics& m = res.metrics;
   std::printf(
@@ -76,8 +81,7 @@ void PrintMetrics(const ControllerSpec& spec, const Experiment& x, const ClosedL
   // Chattering in V/s (total variation of u per second of run), as compare and optimize report it.
   std::printf(
       "  max |u|            %.4g V, in saturation %.4g s, chattering %.5g V/s (total variation %.5g V)\n",
-      m.max_abs_u_V, m.time_in_saturation_s, x.duration > 0 ? m.chattering_V / x.duration : 0.0,
-      m.chattering_V);
+      m.max_abs_u_V, m.time_in_saturation_s, ChatteringPerSecond(x, m), m.chattering_V);
   if (m.envelope_defined) {
     std::printf("  envelope           %s (min margin %.4g mm, %zu clamped samples)\n",
                 m.envelope_violated ? "VIOLATED" : "held", m.envelope_min_margin_m * 1e3,
@@ -122,6 +126,9 @@ void RunSimulate(const SimulateArgs& a) {
       // the step on ("scored_samples").
       extra["samples"] = x.Samples();
       extra["scored_samples"] = res.metrics.samples;
+      // chattering_V is the total variation of u over the run [V]; the consoles' chattering index
+      // is it per second of run [V/s], written here under its own unit.
+      extra["chattering_V_per_s"] = ChatteringPerSecond(x, res.metrics);
       WriteMetricsFile(a.metrics, res.metrics, extra);
     });
   // --quiet only silences progress (simulate has none): the results are always printed.

@@ -4,7 +4,8 @@
 #   an unknown command lists the valid ones; --help and --version exit 0;
 # - one vocabulary: --list-vars units = the exported header's units (g_d 1/s^2, b0 1/s);
 #   REQUIRED shown on optimize's required options; --quiet = no progress on stderr, results still
-#   printed (simulate, compare, replay, optimize); chattering in V/s in simulate and compare;
+#   printed (simulate, compare, replay, optimize); chattering in V/s in simulate and compare, the
+#   metrics file's chattering_V in V and chattering_V_per_s in V/s;
 #   compare --title reaches the plot; compare takes simulate's experiment flags (--dt,
 #   --reference, --quantization); the metrics file's sample count is the run's; --threads -1
 #   refused.
@@ -104,6 +105,20 @@ file(READ "${WORK}/m.json" metrics)
 string(JSON samples GET "${metrics}" samples)
 if(NOT samples EQUAL 30001)
   message(FATAL_ERROR "metrics file: samples = ${samples}, the run has 30001 (console: ${sim_quiet_out})")
+endif()
+# One unit per key: chattering_V is the total variation [V], chattering_V_per_s what the console
+# prints in V/s (both printed: "chattering <V/s> V/s (total variation <V> V)").
+string(JSON chat_v GET "${metrics}" chattering_V)
+string(JSON chat_v_s GET "${metrics}" chattering_V_per_s)
+if(NOT sim_quiet_out MATCHES "chattering ([0-9.e+-]+) V/s \\(total variation ([0-9.e+-]+) V\\)")
+  message(FATAL_ERROR "simulate: chattering not printed in V/s with its total variation in V:\n${sim_quiet_out}")
+endif()
+set(console_v_s "${CMAKE_MATCH_1}")
+set(console_v "${CMAKE_MATCH_2}")
+# A 3 s run: the index [V/s] is a third of the total variation [V], in the file and on the console.
+if(NOT chat_v_s LESS chat_v OR NOT console_v_s LESS console_v)
+  message(FATAL_ERROR "chattering: ${chat_v_s} V/s is not below ${chat_v} V over a 3 s run (console: "
+                      "${console_v_s} V/s, ${console_v} V)")
 endif()
 string(JSON scored GET "${metrics}" scored_samples)
 if(NOT sim_quiet_out MATCHES "\\(${scored} scored from the step on\\)")
