@@ -70,8 +70,8 @@ void PrintMetrics(const ControllerSpec& spec, const Experiment& x, const ClosedL
       ReferenceShapeName(x.shape).c_str(), (Reference(x).Final() - Reference(x).Initial()) * 1e3, x.step_time,
       x.lvdt_noise_rms * 1e6, static_cast<unsigned long long>(x.seed));
   if (res.diverged) std::printf("simulate: DIVERGED: %s\n", res.message.c_str());
-  std::printf("  settling time      %.4f s%s (band ±%.3g um)\n", m.settling_time_s,
-              m.settled ? "" : " (not settled: remaining duration)", m.settling_band_m * 1e6);
+  std::printf("  settling time      %.4f s (%s%s)\n", m.settling_time_s,
+              m.settled ? "" : "not settled: remaining duration; ", SettlingBandText(m).c_str());
   std::printf("  steady-state error %.4g um (mean |e| over the last %.3g s; peak-to-peak %.4g um)\n",
               m.steady_state_error_m * 1e6, m.steady_window_s, m.steady_peak_to_peak_m * 1e6);
   std::printf("  MAE                %.4g um\n", m.mae_m * 1e6);

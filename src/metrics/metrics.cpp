@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 namespace pneutune {
 
@@ -106,6 +107,19 @@ Metrics MetricsAccumulator::Finish() const {
   m.diverged = diverged_;
   m.samples = n_;
   return m;
+}
+
+std::string SettlingBandText(const Metrics& m, std::string_view micro) {
+  // %.3g: 2 % and 20 um, as an engineer states them; 4 digits for an odd band (12.35 um).
+  char buf[96];
+  if (m.settling_band > 0.0) {
+    std::snprintf(buf, sizeof buf, "±%.3g %% band = ±%.4g %.*s", m.settling_band * 100.0,
+                  m.settling_band_m * 1e6, static_cast<int>(micro.size()), micro.data());
+  } else {
+    std::snprintf(buf, sizeof buf, "±%.4g %.*s band", m.settling_band_m * 1e6, static_cast<int>(micro.size()),
+                  micro.data());
+  }
+  return buf;
 }
 
 Metrics ComputeMetrics(const MetricsOptions& opt, std::span<const double> t, std::span<const double> e,

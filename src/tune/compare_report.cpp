@@ -171,10 +171,8 @@ std::string ComparisonMarkdown(const std::vector<CompareRun>& runs, const Experi
      << General(1.0 / exp.dt, 5) << " Hz, LVDT noise " << General(exp.lvdt_noise_rms * 1e6, 3)
      << " µm RMS, seed " << exp.seed << ". ";
   if (any) {
-    os << "Settling: "
-       << (any->settling_band > 0 ? General(any->settling_band * 100, 3) + " % band (±" : "band ±")
-       << General(any->settling_band_m * 1e6, 4) << " µm" << (any->settling_band > 0 ? ")" : "")
-       << "; steady-state error: mean |e| over the last " << General(any->steady_window_s, 3) << " s; "
+    os << "Settling: " << SettlingBandText(*any, "µm") << "; steady-state error: mean |e| over the last "
+       << General(any->steady_window_s, 3) << " s; "
        << "ITAE = ∫(t − t_step)|e| dt on [t_step, t_end]; the per-sample sum Σ(t_k − t_step)|e_k| in mm·s is "
           "the "
           "unit the paper's Table 3 appears to use. Chattering = Σ|Δu| per second of run.\n";
@@ -252,6 +250,7 @@ std::vector<RobustnessRow> RunRobustness(const std::vector<PlantParams<double>>&
     r.sse_max = sse.empty() ? 0.0 : *std::max_element(sse.begin(), sse.end());
     r.settling_median = Median(settle);
     r.settling_max = settle.empty() ? 0.0 : *std::max_element(settle.begin(), settle.end());
+    if (np > 0) r.settling_band = SettlingBandText(m[e * np], "µm");  // one experiment: one band
     rows.push_back(r);
   }
   return rows;
@@ -263,7 +262,9 @@ std::string RobustnessMarkdown(const std::vector<RobustnessRow>& rows, const std
   if (!title.empty()) os << "### " << title << "\n\n";
   os << "| method | controller | envelope held | diverged | settled | ITAE median [m·s²] | ITAE worst [m·s²] "
         "| "
-        "steady-state error median / worst [µm] | settling median / worst [s] | max abs u [V] | "
+        "steady-state error median / worst [µm] | settling median / worst [s]"
+     << (rows.empty() || rows.front().settling_band.empty() ? "" : " (" + rows.front().settling_band + ")")
+     << " | max abs u [V] | "
         "chattering worst [V/s] |\n";
   os << "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const auto& r : rows) {
@@ -433,7 +434,11 @@ std::string RequirementsMarkdown(const std::vector<CompareRun>& runs, const Requ
   os << "\n### Requirements (" << req.ToText() << ")\n\n| method |";
   const std::vector<std::string> names = req.Names();
   for (const std::string& n : names) {
-    os << " " << (n == "settle" ? "settling time" : n == "band" ? "steady-state error" : "overshoot") << " |";
+    os << " " << (n == "settle" ? "settling time" : n == "band" ? "steady-state error" : "overshoot");
+    // Every run shares the experiment, and so the band its settling time is measured in.
+    if (n == "settle" && !runs.empty())
+      os << " (" << SettlingBandText(runs.front().result.metrics, "µm") << ")";
+    os << " |";
   }
   os << " all |\n|---|";
   for (std::size_t i = 0; i <= names.size(); ++i) os << "---|";

@@ -129,7 +129,32 @@ std::vector<RequirementVerdict> JudgeRequirements(const Requirements& req, const
                                                   const std::vector<double>& steps) {
   std::vector<RequirementVerdict> out;
   for (const std::string& name : req.Names())
-    out.push_back({name, 0.0, -std::numeric_limits<double>::infinity(), 0, 0});
+    out.push_back({name, 0.0, -std::numeric_limits<double>::infinity(), 0, 0, {}});
+  // The settling bands of the runs: one text if they agree, else the range (2 % of each step).
+  double band_lo = std::numeric_limits<double>::infinity(), band_hi = 0.0, fraction = -1.0;
+  bool one_fraction = true;
+  for (std::size_t i = 0; i < runs.size() && i < steps.size(); ++i) {
+    band_lo = std::min(band_lo, runs[i].settling_band_m);
+    band_hi = std::max(band_hi, runs[i].settling_band_m);
+    if (fraction < 0.0) fraction = runs[i].settling_band;
+    one_fraction = one_fraction && runs[i].settling_band == fraction;
+  }
+  std::string band;
+  if (band_hi > 0.0 && band_lo == band_hi) {
+    band = SettlingBandText(runs.front());
+  } else if (band_hi > 0.0) {
+    char buf[96];
+    if (one_fraction && fraction > 0.0) {
+      std::snprintf(buf, sizeof buf, "±%.3g %% band = ±%.4g to ±%.4g um", fraction * 100.0, band_lo * 1e6,
+                    band_hi * 1e6);
+    } else {
+      std::snprintf(buf, sizeof buf, "±%.4g to ±%.4g um bands", band_lo * 1e6, band_hi * 1e6);
+    }
+    band = buf;
+  }
+  for (RequirementVerdict& v : out) {
+    if (v.name == "settle") v.band = band;
+  }
   for (std::size_t i = 0; i < runs.size() && i < steps.size(); ++i) {
     const std::vector<RequirementCheck> checks = CheckRequirements(req, runs[i], steps[i]);
     for (std::size_t j = 0; j < checks.size(); ++j) {
@@ -161,9 +186,9 @@ std::string RequirementVerdict::WorstText() const {
 std::string RequirementVerdict::Text() const {
   const char* what = name == "settle" ? "settling time" : name == "band" ? "steady-state error" : "overshoot";
   char buf[200];
-  std::snprintf(buf, sizeof buf, "%s <= %.4g%s: %s (worst %s, %zu of %zu runs)", what,
+  std::snprintf(buf, sizeof buf, "%s <= %.4g%s: %s (worst %s, %zu of %zu runs%s%s)", what,
                 limit * DisplayScale(name), DisplayUnit(name), held() ? "held" : "MISSED",
-                WorstText().c_str(), held_runs, runs);
+                WorstText().c_str(), held_runs, runs, band.empty() ? "" : ", ", band.c_str());
   return buf;
 }
 

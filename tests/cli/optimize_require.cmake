@@ -21,7 +21,9 @@ execute_process(COMMAND "${TUNE}" optimize --plant "${plant}" --require "${req}"
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "optimize --require: exit ${rc} (1 = no point held the requirements)\n${out}\n${err}")
 endif()
-foreach(line "settling time <= 0.5 s: held" "steady-state error <= 50 um: held" "overshoot <= 5 %: held"
+# The settling time names its band (the required one: 50 um).
+foreach(line "settling time <= 0.5 s: held" "4 of 4 runs, ±50 um band)" "steady-state error <= 50 um: held"
+             "overshoot <= 5 %: held"
              "PPC-SMC funnel set from them: p_inf = 41.67 um")
   string(FIND "${out}" "${line}" at)
   if(at EQUAL -1)

@@ -98,8 +98,10 @@ expect(sim_quiet 0 "30001 samples at 10000 Hz" "${TUNE}" simulate --plant "${pla
 if(NOT sim_quiet_err STREQUAL "")
   message(FATAL_ERROR "simulate --quiet wrote to stderr:\n${sim_quiet_err}")
 endif()
-if(NOT sim_quiet_out MATCHES "settling time" OR NOT sim_quiet_out MATCHES "chattering [0-9.e+-]+ V/s")
-  message(FATAL_ERROR "simulate --quiet: no metrics, or chattering not in V/s:\n${sim_quiet_out}")
+if(NOT sim_quiet_out MATCHES "settling time +[0-9.]+ s \\(±2 % band = ±20 um\\)"
+   OR NOT sim_quiet_out MATCHES "chattering [0-9.e+-]+ V/s")
+  message(FATAL_ERROR "simulate --quiet: no metrics, a settling time without its band, or chattering not "
+                      "in V/s:\n${sim_quiet_out}")
 endif()
 file(READ "${WORK}/m.json" metrics)
 string(JSON samples GET "${metrics}" samples)

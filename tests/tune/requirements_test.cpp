@@ -91,6 +91,26 @@ TEST(Requirements, EachIsJudgedOnTheRun) {
   EXPECT_EQ(verdicts[1].Text(), "steady-state error <= 20 um: held (worst 5 um, 2 of 2 runs)");
 }
 
+TEST(Requirements, TheSettlingTimeNamesItsBand) {
+  const Requirements r = ParseRequirements("settle=0.2,band=20um");
+  auto run = [](double band_fraction, double band_m) {
+    Metrics m = StepRun(0.15, true, 5e-6, 0.0);
+    m.settling_band = band_fraction;
+    m.settling_band_m = band_m;
+    return m;
+  };
+  // One absolute band for every run.
+  EXPECT_EQ(JudgeRequirements(r, {run(0, 20e-6), run(0, 20e-6)}, {1e-3, 3e-3})[0].Text(),
+            "settling time <= 0.2 s: held (worst 0.15 s, 2 of 2 runs, ±20 um band)");
+  // 2 % of steps of 1 and 3 mm: a range, and the fraction.
+  const auto two = JudgeRequirements(r, {run(0.02, 20e-6), run(0.02, 60e-6)}, {1e-3, 3e-3});
+  EXPECT_EQ(two[0].Text(),
+            "settling time <= 0.2 s: held (worst 0.15 s, 2 of 2 runs, ±2 % band = ±20 to ±60 um)");
+  EXPECT_EQ(two[1].band, "");  // the steady-state error has no band of its own to name
+  EXPECT_EQ(SettlingBandText(run(0.02, 20e-6)), "±2 % band = ±20 um");
+  EXPECT_EQ(SettlingBandText(run(0, 50e-6), "µm"), "±50 µm band");
+}
+
 TEST(Requirements, AreConstraintsOfTheObjective) {
   const ControllerSpec spec = DefaultSpec("ppc-smc");
   const ScenarioSet set = MakeScenarios(PlantParams<double>{}, ScenarioOptions{});  // ±1, ±3 mm

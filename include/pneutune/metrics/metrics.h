@@ -7,6 +7,8 @@
 
 #include <cstddef>
 #include <span>
+#include <string>
+#include <string_view>
 
 #include "pneutune/metrics/metrics_options.h"
 
@@ -37,6 +39,11 @@ struct Metrics {
   bool diverged = false;                     ///< the run blew up; the rest was scored as |e| = kDivergedError
   std::size_t samples = 0;                   ///< samples scored
 };
+
+/// The band a settling time was measured in, to print beside it: "±2 % band = ±20 um" (a fraction
+/// of the step) or "±20 um band" (absolute). `micro` spells the µ ("um" on consoles, "µm" in
+/// Markdown). Settling times of different bands are not comparable: each names its band.
+std::string SettlingBandText(const Metrics& m, std::string_view micro = "um");
 
 /// |e| [m] assigned to every sample after a divergence, so diverged runs keep finite, large scores.
 inline constexpr double kDivergedError = 1.0;

@@ -75,6 +75,7 @@ struct RobustnessRow {
   double itae_median = 0, itae_max = 0;          ///< [m·s²]
   double sse_median = 0, sse_max = 0;            ///< steady-state error [m]
   double settling_median = 0, settling_max = 0;  ///< [s]
+  std::string settling_band;                     ///< the band they were measured in (SettlingBandText)
   double max_abs_u = 0;                          ///< over all plants [V]
   double chattering_max = 0;                     ///< Σ|Δu| per second, worst plant [V/s]
   double margin_min = 0;                         ///< worst envelope margin [m] (ppc-smc)

@@ -56,10 +56,13 @@ struct RequirementVerdict {
   double limit = 0.0;
   double worst = 0.0;  ///< the largest value over the runs (+inf: a run diverged or never settled)
   std::size_t runs = 0, held_runs = 0;
+  /// settle: the band(s) the runs' settling times were measured in ("±50 um band", "±2 % band =
+  /// ±20 to ±60 um" over steps of 1 and 3 mm); empty for the other requirements.
+  std::string band;
   bool held() const { return runs > 0 && held_runs == runs; }
   /// The worst value in the requirement's unit, "0.153 s", "12.1 um", "3.2 %", or "not reached".
   std::string WorstText() const;
-  /// "settling time <= 0.2 s: held (worst 0.153 s, 4 of 4 runs)" or "... MISSED (...)".
+  /// "settling time <= 0.2 s: held (worst 0.153 s, 4 of 4 runs, ±20 um band)" or "... MISSED (...)".
   std::string Text() const;
 };
 
