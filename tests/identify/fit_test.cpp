@@ -114,9 +114,13 @@ TEST(FitBadLogs, ModelThatCannotFollowFailsWithAMessage) {
 }
 
 TEST(FitBadLogs, DivergingStartIsReportedNotThrown) {
-  // K_air 1e4 times too large: 0.5 V drives the stage past the simulator's 100 m/s limit.
+  // A 15 g stage on almost no viscous friction, K_air 70 times too large (still within the plant
+  // file's limit of 16 MPa at 5 V): 0.5 V drives it past the simulator's 100 m/s limit. (K_air
+  // 4.2e8 once did it alone; it is now refused as an implausible plant before any fit.)
   PlantParams<double> init;
-  init.valve.K_air = 4.2e8;
+  init.valve.K_air = 3e6;
+  init.stage.m = 0.015;
+  init.friction.sigma2 = 1e-3;
   const FitResult r = Fit({ShortProbingLog(GoldenTruth(), 3)}, init, Quick({"K_air"}));
   EXPECT_FALSE(r.ok);
   EXPECT_NE(r.message.find("cannot be simulated"), std::string::npos) << r.message;
