@@ -62,6 +62,27 @@ TEST(OutputPath, FolderOutputsMayBeCreated) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(OutputPath, AKernelFilesystemIsRefusedUpFront) {
+  // /proc and /sys take no new file, though as root their folders pass access(W_OK): the
+  // pre-check creates the writer's temporary. Without root the folder check refuses them first.
+  for (const std::string path : {"/proc/pneutune-out.json", "/sys/pneutune-out.json"}) {
+    if (!std::filesystem::is_directory(std::filesystem::path(path).parent_path())) continue;
+    const std::string m = MessageOf(CheckOutputFile, "--out", path);
+    EXPECT_EQ(m.rfind("--out " + path + ": ", 0), 0u) << m;
+    EXPECT_NE(m, "") << path;
+    const std::string d = MessageOf(CheckOutputDir, "--plot", path + ".d");
+    EXPECT_EQ(d.rfind("--plot " + path + ".d: ", 0), 0u) << d;
+  }
+}
+
+TEST(OutputPath, TheProbeLeavesNothingBehind) {
+  const auto dir = Scratch();
+  EXPECT_EQ(MessageOf(CheckOutputFile, "--out", (dir / "a.json").string()), "");
+  EXPECT_EQ(MessageOf(CheckOutputDir, "--plot", dir.string()), "");
+  EXPECT_EQ(MessageOf(CheckOutputDir, "--plot", (dir / "new" / "plots").string()), "");
+  EXPECT_TRUE(std::filesystem::is_empty(dir));  // no temporary, no folder made
+}
+
 TEST(OutputPath, OneFailedWriteDoesNotDropTheOthers) {
   // The fit used to write --report, then --out: a failing report threw and the fitted plant was
   // lost. Every write is tried; the failures are reported together afterwards.
