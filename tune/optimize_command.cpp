@@ -92,6 +92,7 @@ constexpr OptionFlag kOptimizeFlags[] = {
     {"scenarios.variation.params", "--vary"},
     {"scenarios.variation", "--robust"},
     {"requirements", "--require"},
+    {"command line (experiment flags): steady_window_s", "--steady-window"},
 };
 
 Experiment BuildExperiment(const OptimizeArgs& a) {
