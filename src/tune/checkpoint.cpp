@@ -13,7 +13,6 @@ namespace pneutune::tune {
 namespace {
 constexpr const char* kFormat = "pneutune-tune checkpoint";
 constexpr int kFormatVersion = 1;
-constexpr double kMaxEvaluations = 2e9;  // two stages of at most 1e9 evaluations each
 }  // namespace
 
 std::string Fingerprint(const std::string& text) {
@@ -58,6 +57,7 @@ Checkpoint ReadCheckpoint(const std::string& path) {
   }
   // A run counts at most its two stages' budgets, each at most 1e9 (OptimizeOptions::Validate):
   // a larger count is no count this program wrote, and 1e12 would be resumed as it stands.
+  constexpr double kMaxEvaluations = 2e9;
   const double evals = r.Number("evaluations");
   if (!(evals >= 0 && evals <= kMaxEvaluations) || evals != std::floor(evals)) {
     r.Fail("evaluations", "a whole number from 0 to " + FormatDouble(kMaxEvaluations), FormatDouble(evals));
