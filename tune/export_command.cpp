@@ -41,8 +41,9 @@ std::optional<double> TunedExperimentNumber(const GainsFile& g, const char* key)
   const nlohmann::json& tu = t["tuning"];
   if (!tu.contains("experiment") || !tu["experiment"].is_object()) return std::nullopt;
   const nlohmann::json& x = tu["experiment"];
-  if (!x.contains(key) || !x[key].is_number()) return std::nullopt;
-  return x[key].get<double>();
+  if (!x.contains(key)) return std::nullopt;
+  // A key that is there but no number (a string, null) is refused, not taken for "untuned".
+  return JsonObjectReader(x, g.path, "tuning.experiment").Number(key);
 }
 
 // The sample period the gains were tuned at (tuning.experiment.dt_s of a tuned file), if any.

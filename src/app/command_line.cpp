@@ -4,6 +4,7 @@
 #include <cmath>
 #include <exception>
 #include <iostream>
+#include <thread>
 
 #include "pneutune/io/atomic_file.h"
 #include "pneutune/io/error.h"
@@ -29,6 +30,51 @@ void CheckCounts(CLI::App& app) {
   }
   for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) CheckCounts(*sub);
 }
+
+// Whether an option's type name says it takes a path: FILE, DIR, or a file name with an
+// extension ("P.json", "TRACE.csv", "gains.h").
+bool IsPathType(const std::string& type) {
+  if (type == "FILE" || type == "DIR") return true;
+  for (const char* ext : {".csv", ".json", ".h"}) {
+    const std::string e(ext);
+    if (type.size() > e.size() && type.compare(type.size() - e.size(), e.size(), e) == 0) return true;
+  }
+  return false;
+}
+
+// A path given as "" would otherwise pass for "not given" (an optional output skipped) or fail
+// only when the file is opened, after the work: refused while parsing, naming the flag.
+void CheckPaths(CLI::App& app) {
+  for (CLI::Option* o : app.get_options()) {
+    const std::string type = o->get_type_name();
+    if (!IsPathType(type)) continue;
+    const std::string what = type == "DIR" ? "a folder" : "a file name";
+    o->check(CLI::Validator(
+        [what](std::string& s) -> std::string { return s.empty() ? "expected " + what + ", got \"\"" : ""; },
+        "", "path"));
+  }
+  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) CheckPaths(*sub);
+}
+
+// More threads than cores is allowed (they share the cores, the results are the same) but is
+// likely a mistake copied from another machine: noted on stderr while parsing, before the work.
+void NoteThreads(CLI::App& app, const std::string& program) {
+  for (CLI::Option* o : app.get_options()) {
+    if (!o->check_lname("threads")) continue;
+    o->check(CLI::Validator(
+        [program](std::string& s) -> std::string {
+          const unsigned cores = std::thread::hardware_concurrency();
+          unsigned long long n = 0;
+          if (cores > 0 && CLI::detail::lexical_cast(s, n) && n > cores) {
+            std::cerr << program << ": note: --threads " << s << " exceeds the " << cores
+                      << " cores of this machine; the threads share them\n";
+          }
+          return "";
+        },
+        "", "threads"));
+  }
+  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) NoteThreads(*sub, program);
+}
 }  // namespace
 
 CLI::Validator NonNegativeFinite() {
@@ -44,6 +90,8 @@ CLI::Validator NonNegativeFinite() {
 int RunCommandLine(CLI::App& app, int argc, char** argv, const std::string& program) {
   RemoveTemporariesOnSignal();  // Ctrl-C during a write leaves no "<out>.tmp.*" behind
   CheckCounts(app);
+  CheckPaths(app);
+  NoteThreads(app, program);
   const auto commands = [&app] {
     std::string list;
     for (const CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; }))

@@ -74,20 +74,49 @@ foreach(check "logs;0;format;units=t=ms,u=V,y=mm,r=mm,p=Pa" "logs;0;format;separ
   endif()
 endforeach()
 
-# ---- one failed output does not drop the other: --report cannot be created (a path in /proc
-# passes the folder check as root, then fails), --out must still be written and the exit non-zero.
-run(probe replay --plant "${plant}" --input "${si}" --out /proc/pneutune-probe.csv)
-if(probe_out MATCHES "folder /proc is not writable")
-  message(STATUS "not root: /proc is refused up front, so the late-failure case cannot be made here (the "
-                 "other checks ran)")
+# ---- fit --quiet --report F: the report goes to F only, not also to the console
+run(quiet fit --plant "${plant}" --log "${si}" --free K_air,sigma2 --out "${WORK}/quiet.json"
+    --report "${WORK}/quiet-report.txt" --quiet)
+if(NOT quiet_rc EQUAL 0 OR NOT EXISTS "${WORK}/quiet-report.txt")
+  message(FATAL_ERROR "fit --quiet --report: exit ${quiet_rc}:\n${quiet_out}")
+endif()
+file(READ "${WORK}/quiet-report.txt" quiet_report)
+if(quiet_out MATCHES "free set: " OR NOT quiet_report MATCHES "free set: ")
+  message(FATAL_ERROR "fit --quiet --report: the report belongs in the file only; printed:\n${quiet_out}")
+endif()
+
+# ---- --threads above the machine's cores: taken, with a note; the fit records both numbers
+cmake_host_system_information(RESULT cores QUERY NUMBER_OF_LOGICAL_CORES)
+math(EXPR many "2 * ${cores} + 1")
+run(many fit --plant "${plant}" --log "${si}" --free K_air,sigma2 --out "${WORK}/many.json" --threads ${many})
+if(NOT many_rc EQUAL 0 OR NOT many_out MATCHES "note: --threads ${many} exceeds the [0-9]+ cores of this machine")
+  message(FATAL_ERROR "fit --threads ${many} on ${cores} cores: exit ${many_rc}, expected a note:\n${many_out}")
+endif()
+file(READ "${WORK}/many.json" many_json)
+string(JSON many_threads GET "${many_json}" fit options threads)
+string(JSON many_available GET "${many_json}" fit options threads_available)
+if(NOT many_threads EQUAL many OR NOT many_available GREATER 0)
+  message(FATAL_ERROR "fit.options: threads ${many_threads} (expected ${many}), threads_available ${many_available}")
+endif()
+
+# ---- one failed output does not drop the other: --report /dev/full passes the up-front checks (a
+# device is written directly; as root its folder /dev is writable) and fails on the write; --out must
+# still be written and the exit non-zero. (A path in /proc served once; it is now refused up front.)
+run(probe replay --plant "${plant}" --input "${si}" --out /dev/full)
+if(NOT EXISTS /dev/full OR probe_out MATCHES "folder /dev is not writable")
+  message(STATUS "not root or no /dev/full: the late-failure case cannot be made here (the other checks ran)")
 else()
   run(partial fit --plant "${plant}" --log "${si}" --free K_air,sigma2 --out "${WORK}/partial.json"
-      --report /proc/pneutune-report.txt --quiet)
-  if(partial_rc EQUAL 0 OR NOT partial_out MATCHES "/proc/pneutune-report.txt: cannot open for writing")
+      --report /dev/full --quiet)
+  if(partial_rc EQUAL 0 OR NOT partial_out MATCHES "/dev/full: write failed")
     message(FATAL_ERROR "a failed --report: exit ${partial_rc}, expected non-zero naming it:\n${partial_out}")
   endif()
   if(NOT EXISTS "${WORK}/partial.json")
     message(FATAL_ERROR "a failed --report dropped --out:\n${partial_out}")
+  endif()
+  # --quiet with --report prints the report only when writing it failed: here it did.
+  if(NOT partial_out MATCHES "free set: ")
+    message(FATAL_ERROR "a failed --report under --quiet: the report was lost (not printed either):\n${partial_out}")
   endif()
 endif()
 message(STATUS "log formats: ms/mm/';'/comment log read as its SI original, provenance recorded")

@@ -103,9 +103,18 @@ TEST(CheckpointTest, MalformedFilesAreInputErrorsNamingTheKey) {
   expect_error(with(R"("evaluations": 2)", R"("evaluations": 2.5)"), "evaluations");
   expect_error(with(R"("best_x": [0.5], )", ""), "best_x");
   expect_error(with(problem, ""), "problem");
-  expect_error(with(R"("evaluations": 2)", R"("evaluations": 1000000000000)"), "journal");
+  expect_error(with(R"("evaluations": 2)", R"("evaluations": 3)"), "journal");
   expect_error(with(R"([[0.25], 2, [], []])", R"([[0.25, 0.5], 2, [], []])"), "journal[1][0]");
   expect_error(with(R"([[0.25], 2, [], []])", R"([[0.25], "2", [], []])"), "journal[1]");
+  // Numbers this program never writes: a negative or huge cost, a count beyond any budget.
+  expect_error(with(R"("best_cost": 1)", R"("best_cost": -1)"),
+               "bad.json: best_cost: expected a finite cost >= 0");
+  expect_error(with(R"("best_penalized": 1)", R"("best_penalized": 0.5)"),
+               "bad.json: best_penalized: expected a finite number >= best_cost (1");
+  expect_error(with(R"("evaluations": 2)", R"("evaluations": 1e12)"),
+               "bad.json: evaluations: expected a whole number from 0 to 2e+09, got 1e+12");
+  expect_error(with(R"("evaluations": 2)", R"("evaluations": -1)"),
+               "bad.json: evaluations: expected a whole number");
   expect_error("{not json", "bad.json");
 }
 
