@@ -44,13 +44,18 @@ case "$mode" in
     "$id" fit --plant data/plants/paper-table2.json "${log_args[@]}" --out "$out/plant-fitted.json" \
       --report "$out/fit-report.txt" --plot "$out/fit-plots" --quiet
     echo "== 2/5 tune: PPC-SMC robustly over the fit's uncertainty (the fitted plant and 3 plants drawn from"
-    echo "   its covariance, 16 scenarios), PI-D and PDD2 on the fitted plant (NLopt, seed 1)"
+    echo "   its covariance, 16 scenarios) under --require settle=0.4,band=50um, PI-D and PDD2 on the"
+    echo "   fitted plant (NLopt, seed 1)"
     # Robust: --robust fit:1x3 samples the fitted parameters' standard errors and correlation (the
     # fit section), so the gains must hold on plants the logs cannot tell from the fitted one. Four
     # times the scenarios of a nominal tuning, in 800 instead of 1200 evaluations, for time.
+    # Under stated requirements (--require): the PPC-SMC funnel is set from them, so the exported
+    # p(t) bounds the error inside the ±50 µm band from 0.4 s after each step on; compare judges
+    # every controller against the same requirements on the fitted plant, its 20 draws and the lab.
+    req="settle=0.4,band=50um"
     "$tu" optimize --plant "$out/plant-fitted.json" --controller ppc-smc --init data/gains/default-ppc-smc.json \
-      --robust fit:1x3 --global-evals 600 --local-evals 200 --seed 1 --out "$out/gains-ppc-smc.json" \
-      --progress-interval 5
+      --robust fit:1x3 --require "$req" --global-evals 600 --local-evals 200 --seed 1 \
+      --out "$out/gains-ppc-smc.json" --progress-interval 5
     for c in pi-d pdd2; do
       "$tu" optimize --plant "$out/plant-fitted.json" --controller "$c" --init "data/gains/start-$c.json" \
         --budget fast --seed 1 --out "$out/gains-$c.json" --progress-interval 5
@@ -58,12 +63,12 @@ case "$mode" in
     echo "== 3/5 compare on the fitted plant (the model the gains were tuned on)"
     "$tu" compare --plant "$out/plant-fitted.json" --gains "$out/gains-ppc-smc.json" --gains "$out/gains-pi-d.json" \
       --gains "$out/gains-pdd2.json" --label "PPC-SMC (robust)" --label PI-D --label PDD2 --out-dir "$out" --name compare-fitted \
-      --title "Tuned on the fitted plant, run on the fitted plant (+1 mm step)" --plants fit:1x20 --quiet
+      --title "Tuned on the fitted plant, run on the fitted plant" --plants fit:1x20 --require "$req" --quiet
     echo "== 4/5 compare on the true lab stage (gains and model copy from the fit; what the hardware would see)"
     "$tu" compare --plant data/plants/lab-stage-true.json --model "$out/plant-fitted.json" \
       --gains "$out/gains-ppc-smc.json" --gains "$out/gains-pi-d.json" --gains "$out/gains-pdd2.json" \
       --label "PPC-SMC (robust)" --label PI-D --label PDD2 --out-dir "$out" --name compare-lab \
-      --title "Tuned on the fitted plant, run on the true lab stage (+1 mm step)" --quiet
+      --title "Tuned on the fitted plant, run on the true lab stage" --require "$req" --quiet
     "$tu" simulate --plant data/plants/lab-stage-true.json --model data/plants/paper-table2.json \
       --gains data/gains/default-ppc-smc.json --out "$out/before-identification.csv" \
       --metrics "$out/before-identification-metrics.json" --quiet || true
@@ -78,6 +83,9 @@ case "$mode" in
     cat "$out/compare-lab.md"
     echo
     cat "$out/compare-fitted_robust.md"
+    echo
+    echo "the exported PPC-SMC funnel (out/gains.h): error within ±sigma·p(t) of the reference:"
+    grep -E "define PNEUTUNE_(P0|P_INF|LAMBDA|SIGMA_L|SIGMA_R) " "$out/gains.h" || true
     echo
     echo "before identification (default gains, Table 2 model copy) on the lab stage:"
     grep -E '"(settled|settling_time_s|steady_state_error_m|mae_m|itae_m_s2|max_abs_u_V)"' \
