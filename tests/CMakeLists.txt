@@ -113,6 +113,12 @@ target_link_libraries(pneutune_dsp_tests PRIVATE pneutune_dsp_c pneutune_tune pn
 target_include_directories(pneutune_dsp_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/dsp)
 target_compile_definitions(pneutune_dsp_tests PRIVATE PNEUTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(pneutune_dsp_tests DISCOVERY_TIMEOUT 60 WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
+# A real float firmware's stage log for cli.check_deploy_float: the float build of the default
+# PPC-SMC in closed loop on the simulated Table 2 stage, written as a log (tests/dsp/float_firmware_log.cpp).
+add_executable(pneutune_dsp_float_log ${CMAKE_CURRENT_SOURCE_DIR}/dsp/float_firmware_log.cpp)
+target_link_libraries(pneutune_dsp_float_log PRIVATE pneutune_dsp_c pneutune_sim pneutune_io pneutune_warnings)
+target_include_directories(pneutune_dsp_float_log PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/dsp)
+target_compile_definitions(pneutune_dsp_float_log PRIVATE PNEUTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 if(benchmark_FOUND)
   file(GLOB _bench CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp)
@@ -137,6 +143,7 @@ foreach(_script ${_cli})
            COMMAND ${CMAKE_COMMAND} -DIDENTIFY=$<TARGET_FILE:pneutune-identify>
                    -DTUNE=$<TARGET_FILE:pneutune-tune> -DSRC=${PROJECT_SOURCE_DIR} -DBUILD=${PROJECT_BINARY_DIR}
                    -DWORK=${CMAKE_CURRENT_BINARY_DIR}/cli_${_name} -DHAVE_MPI=${PNEUTUNE_HAVE_MPI}
+                   -DDSP_FLOAT_LOG=$<TARGET_FILE:pneutune_dsp_float_log>
                    "-DMPIEXEC=${MPIEXEC_EXECUTABLE}" -P ${_script})
 endforeach()
 # Reports skipped (not passed) when pneutune was built without MPI or mpirun is missing.

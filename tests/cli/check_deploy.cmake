@@ -3,7 +3,7 @@
 # the --report JSON says so); a log made with K 1 % off is reported DIFFERS at exactly the sample
 # where the two logs' u first differ (exit 5); a log at 2e-4 s against gains tuned at 1e-4 s is
 # flagged with both periods named (exit 5); the right controller on another stage behaves
-# differently (exit 6). The float-firmware case is in tests/tune/deploy_check_test.cpp.
+# differently (exit 6). A real float firmware's log is checked in check_deploy_float.cmake.
 # cmake -DTUNE=<exe> -DSRC=<repo> -DWORK=<scratch> -P check_deploy.cmake
 cmake_minimum_required(VERSION 3.22)
 foreach(var TUNE SRC WORK)

@@ -116,7 +116,8 @@ TEST(CheckDeploy, TheTunedPeriodComesFromTheTuningSection) {
 }
 
 TEST(CheckDeploy, AFloatFirmwareAgreesWithinTheMeasuredBound) {
-  // Until a log of the exported float C controller exists: each u of a double run rounded to float.
+  // Each u of a double run rounded to float (the log of the exported float C controller itself is
+  // checked in tests/cli/check_deploy_float.cmake).
   const GainsFile g = Gains("default-ppc-smc.json");
   LogData log = SimLog(g.spec, ShortRun());
   double max_rounding = 0.0;
