@@ -64,7 +64,9 @@ foreach(_case "ppc|${_gains_dir}/default-ppc-smc.json|${_table2}|d;f;count"
               "ppc_ideal|${_gains_dir}/default-ppc-smc.json|${_dsp_data}/ideal-valve-plant.json|d"
               "ppc_naw|${_dsp_data}/ppc-smc-no-anti-windup.json|${_table2}|d"
               "ppc_tight|${_dsp_data}/ppc-smc-tight-envelope.json|${_table2}|d"
-              "pid_ideal|${_gains_dir}/start-pi-d.json|${_dsp_data}/ideal-valve-plant.json|d")
+              "pid_ideal|${_gains_dir}/start-pi-d.json|${_dsp_data}/ideal-valve-plant.json|d"
+              "ppc_fit|${_gains_dir}/default-ppc-smc.json|${_dsp_data}/fitted-lab.json|d"
+              "ppc_tuned|${_dsp_data}/tuned-ppc-smc.json|${_dsp_data}/fitted-lab.json|d;f")
   string(REPLACE "|" ";" _case "${_case}")
   list(GET _case 0 _name)
   list(GET _case 1 _gains)

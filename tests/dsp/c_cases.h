@@ -27,6 +27,9 @@ PNEUTUNE_DSP_CASE(dsp_ppc_ideal_d)
 PNEUTUNE_DSP_CASE(dsp_ppc_naw_d)
 PNEUTUNE_DSP_CASE(dsp_ppc_tight_d)
 PNEUTUNE_DSP_CASE(dsp_pid_ideal_d)
+PNEUTUNE_DSP_CASE(dsp_ppc_fit_d)
+PNEUTUNE_DSP_CASE(dsp_ppc_tuned_d)
+PNEUTUNE_DSP_CASE(dsp_ppc_tuned_f)
 void dsp_ppc_count_counts(unsigned long out[5]);
 void dsp_pid_count_counts(unsigned long out[5]);
 void dsp_pdd2_count_counts(unsigned long out[5]);

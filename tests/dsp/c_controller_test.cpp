@@ -30,6 +30,7 @@
 #include "pneutune/sim/experiment.h"
 #include "pneutune/sim/gaussian_noise.h"
 #include "pneutune/sim/simulator.h"
+#include "pneutune/tune/deploy_check.h"
 #include "pneutune/tune/scenarios.h"
 
 namespace pneutune {
@@ -38,6 +39,15 @@ namespace {
 using dsp_test::CController;
 
 std::string Data(const std::string& rel) { return std::string(PNEUTUNE_SOURCE_DIR) + "/data/" + rel; }
+std::string DspData(const std::string& rel) {
+  return std::string(PNEUTUNE_SOURCE_DIR) + "/tests/data/dsp/" + rel;
+}
+
+// The plant `fit` made of the two lab logs (tests/data/dsp/README.md), with its fit section.
+const PlantFile& Fitted() {
+  static const PlantFile f = ReadPlantFile(DspData("fitted-lab.json"));
+  return f;
+}
 
 // What tests/CMakeLists.txt exported the C controllers from.
 const PlantParams<double>& Model() {
@@ -147,6 +157,35 @@ TEST(CController, PpcSmcTwentyPlantsBitEqual) {
   }
 }
 
+// 20 plants drawn as `compare --plant fitted-lab.json --plants fit:1x20` draws them (its default
+// --plants-seed 101): the fitted parameters moved by one standard error, correlated as the fit's
+// correlation matrix says. The copy is the fitted plant (exported as case ppc_fit); +1 mm and
+// -3 mm on each (with the copy on the fitted plant the default gains stay inside the DAC range:
+// the clip is covered by the box and branch cases).
+TEST(CController, PpcSmcTwentyFitPlantsBitEqual) {
+  tune::VariationOptions v;
+  v.seed = 101;
+  v = tune::ParseVariation("fit:1x20", v);
+  ASSERT_EQ(v.kind, tune::VariationKind::kFit);
+  ASSERT_TRUE(Fitted().extra.contains("fit"));
+  const std::vector<PlantParams<double>> plants =
+      tune::SamplePlants(Fitted().params, v, v.samples, Fitted().extra.at("fit"), Fitted().path);
+  ASSERT_EQ(plants.size(), 20u);
+  std::size_t saturated = 0, moved = 0;
+  for (std::size_t i = 0; i < plants.size(); ++i) {
+    // A drawn plant is not the copy: the variation reached the plants.
+    moved += plants[i].friction.sigma0 != Fitted().params.friction.sigma0 ? 1 : 0;
+    for (const double step : {1e-3, -3e-3}) {
+      const std::string what =
+          "ppc-smc " + std::string(step > 0 ? "+1" : "-3") + " mm, plant fit#" + std::to_string(i + 1);
+      ExpectBitEqual(what.c_str(), PNEUTUNE_DSP_CONTROLLER(dsp_ppc_fit_d), plants[i],
+                     Gains("default-ppc-smc.json"), Step(step), &saturated, Fitted().params);
+    }
+  }
+  EXPECT_EQ(moved, 20u);
+  std::printf("fit:1x20: 40 runs bit-equal, %zu saturated samples\n", saturated);
+}
+
 TEST(CController, PiDStepBitEqual) {
   ExpectBitEqual("pi-d +1 mm", PNEUTUNE_DSP_CONTROLLER(dsp_pid_d), TruePlant(), Gains("start-pi-d.json"),
                  Step(1e-3));
@@ -199,9 +238,9 @@ struct CLoop {
   std::vector<double> u;
 };
 
-CLoop RunWithC(CController& c, const PlantParams<double>& plant, const PpcSmcGains& g,
-               const Experiment& exp) {
-  const PpcSmc<double> envelope(g, Model(), exp.dt, exp.step_time);  // for the envelope bounds only
+CLoop RunWithC(CController& c, const PlantParams<double>& plant, const PpcSmcGains& g, const Experiment& exp,
+               const PlantParams<double>& model = Model()) {
+  const PpcSmc<double> envelope(g, model, exp.dt, exp.step_time);  // for the envelope bounds only
   const Simulator<double> sim{Plant<double>(plant)};
   const Reference ref(exp);
   const std::size_t n = exp.Samples();
@@ -305,6 +344,80 @@ TEST(CController, FloatBuildOnTheLabStage) {
         m.envelope_violated ? "violated" : "held");
     EXPECT_NEAR(m.itae_m_s2, ref.metrics.itae_m_s2, 0.05 * ref.metrics.itae_m_s2);
     EXPECT_FALSE(ref.metrics.envelope_violated);
+    EXPECT_FALSE(m.envelope_violated);
+  }
+}
+
+// A tuned PPC-SMC (tests/data/dsp/tuned-ppc-smc.json: `optimize --budget fast` on the fitted
+// plant; g_d = 413 1/s^2 against the default's 100) in float, in closed loop on the fitted plant its
+// copy assumes, at the tuned experiment (0.1 ms, the fit's 1.03 um LVDT noise, step at 1 s),
+// against the double C++ loop: settling time within 2 %, ITAE within 5 %, the envelope held.
+TEST(CController, TunedFloatBuildClosesTheLoop) {
+  const GainsFile file = ReadGainsFile(DspData("tuned-ppc-smc.json"));
+  const ControllerSpec& spec = file.spec;
+  const PpcSmcGains& g = std::get<PpcSmcGains>(spec.gains);
+  const PlantParams<double>& fitted = Fitted().params;
+  for (const double step : {1e-3, -3e-3}) {
+    Experiment exp = tune::TunedExperimentOf(file).experiment;
+    exp.step = step;
+    ASSERT_EQ(exp.step_time, 1.0);  // the envelope start the export wrote
+    VectorTrace trace;
+    const ClosedLoopResult ref = RunClosedLoop(fitted, fitted, spec, exp, &trace);
+    ASSERT_FALSE(ref.diverged) << ref.message;
+    // The double C is the C++ loop bit for bit on this copy too.
+    CController cd = PNEUTUNE_DSP_CONTROLLER(dsp_ppc_tuned_d);
+    const Replay bits = ReplayThrough(cd, exp, trace.rows);
+    EXPECT_EQ(bits.u_differ + bits.diag_differ, 0u) << "tuned, double: first difference at " << bits.first;
+
+    CController cf = PNEUTUNE_DSP_CONTROLLER(dsp_ppc_tuned_f);
+    const CLoop flt = RunWithC(cf, fitted, g, exp, fitted);
+    const Metrics& m = flt.metrics;
+    const Metrics& d = ref.metrics;
+    double du_loop = 0.0;
+    for (std::size_t k = 0; k < flt.u.size(); ++k)
+      du_loop = std::max(du_loop, std::abs(flt.u[k] - trace.rows[k].u));
+    CController cr = PNEUTUNE_DSP_CONTROLLER(dsp_ppc_tuned_f);
+    const Replay rep = ReplayThrough(cr, exp, trace.rows);
+    // Why the open-loop replay drifts and the loop does not: fed a recorded y, two copies that
+    // differ by d = y_n,f - y_n,d are driven apart by w = g_d*(r* - y + y_n), i.e. by g_d*d, through
+    // the copy's filter and nominal model: (T_LPF*s + 1)(s^2 + a1*s + a2) = g_d, with a1 = f_s/m,
+    // a2 = k/m, has the root rate > 0 (g_d > a2), and d grows as e^(rate*t) from the float roundings.
+    // In the loop the stage's y follows y_n and closes the difference.
+    const double a1 = g.f_s / fitted.stage.m, a2 = fitted.stage.k / fitted.stage.m;
+    const auto excess = [&](double s) { return (g.T_LPF * s + 1.0) * (s * s + a1 * s + a2) - g.g_d; };
+    double lo = 0.0, hi = 1e3;
+    for (int i = 0; i < 200; ++i) (excess(0.5 * (lo + hi)) > 0.0 ? hi : lo) = 0.5 * (lo + hi);
+    const double rate = 0.5 * (lo + hi);
+    CController cg = PNEUTUNE_DSP_CONTROLLER(dsp_ppc_tuned_f);
+    const Reference reference(exp);
+    cg.Reset(reference.Initial());
+    const std::size_t k0 = 4500, k1 = 9500;  // 0.45 s and 0.95 s: at rest, before the step
+    double d0 = 0.0, d1 = 0.0;
+    for (std::size_t k = 0; k <= k1; ++k) {
+      const TraceRow& row = trace.rows[k];
+      const ReferenceValue rv = reference.At(row.t);
+      cg.Step(row.t, rv.r, rv.rd, rv.rdd, row.y_meas);
+      if (k == k0) d0 = cg.Last().y_n - row.y_n;
+      if (k == k1) d1 = cg.Last().y_n - row.y_n;
+    }
+    const double measured_rate = std::log(std::abs(d1 / d0)) / (static_cast<double>(k1 - k0) * exp.dt);
+    std::printf(
+        "open-loop copy difference: %.3g m at 0.45 s, %.3g m at 0.95 s: grows at %.2f 1/s (root %.2f 1/s)\n",
+        d0, d1, measured_rate, rate);
+    EXPECT_NEAR(measured_rate, rate, 0.05 * rate);
+    std::printf(
+        "tuned float ppc-smc %+g mm: settling %.4f s (double %.4f s, %+.2f %%), ITAE %.6g m*s^2 (double "
+        "%.6g, %+.3f %%), envelope %s (margin %.3g m), worst |du| float vs double: %.3g V closed loop, "
+        "%.3g V (at t = %.4f s) on the double loop's inputs\n",
+        step * 1e3, m.settling_time_s, d.settling_time_s,
+        100.0 * (m.settling_time_s / d.settling_time_s - 1.0), m.itae_m_s2, d.itae_m_s2,
+        100.0 * (m.itae_m_s2 / d.itae_m_s2 - 1.0), m.envelope_violated ? "violated" : "held",
+        m.envelope_min_margin_m, du_loop, rep.max_abs_du, rep.t_max_abs_du);
+    EXPECT_TRUE(d.settled);
+    EXPECT_TRUE(m.settled);
+    EXPECT_NEAR(m.settling_time_s, d.settling_time_s, 0.02 * d.settling_time_s);
+    EXPECT_NEAR(m.itae_m_s2, d.itae_m_s2, 0.05 * d.itae_m_s2);
+    EXPECT_FALSE(d.envelope_violated);
     EXPECT_FALSE(m.envelope_violated);
   }
 }
