@@ -111,10 +111,9 @@ std::string DeployCheckText(const DeployCheckResult& r) {
   if (r.float_bound_coarse) {
     s += Printf(
         "  warning: the float bound %.3g V exceeds %.0f %% of max |u| (%.3g V): replayed in single precision "
-        "this controller drifts from the double one along the log (its states, chiefly the inner loop's "
-        "model "
-        "copy, accumulate rounding), so a float firmware is checked only that coarsely; check it against the "
-        "exported float controller instead\n",
+        "this controller drifts from the double one along the log (fed the logged y, the inner loop's model "
+        "copy amplifies the two precisions' difference through w = g_d*(r* - y + y_n)), so a float firmware "
+        "is checked only that coarsely; check it against the exported float controller instead\n",
         r.tolerance.float_bound, 100.0 * kCoarseFloatBound, r.max_abs_u);
   }
   if (r.prediction_diverged) {

@@ -106,8 +106,9 @@ struct DeployCheckResult {
   UTolerance tolerance;
   double max_abs_u = 0.0;  ///< largest logged |u| [V]
   /// The float bound exceeds kCoarseFloatBound × max |u|: replayed in single precision the controller
-  /// drifts from the double one along the log (states that accumulate rounding, chiefly the inner
-  /// loop's model copy), so the float check is that coarse.
+  /// drifts from the double one along the log (fed the logged y, the inner loop's model copy
+  /// amplifies the difference of the two precisions' y_n through w = g_d·(r* − y + y_n), growing
+  /// fast for a large g_d), so the float check is that coarse.
   bool float_bound_coarse = false;
   UComparison u;
   std::string replay_message;  ///< non-empty when the replay stopped
