@@ -143,9 +143,9 @@ TEST(CController, PpcSmcStepsBitEqual) {
   EXPECT_GT(saturated, 0u);
 }
 
-// 20 plants drawn like `compare --plants box:20x20` around the lab stage (no shipped plant file
-// has a fit section, which `fit:1x20` needs): the project's own sampler, seed 7, varying sigma0,
-// sigma2, Fc, Fs, vs, T_air, K_air by up to +-20 %.
+// 20 plants drawn like `compare --plants box:20x20` around the lab stage: the project's own
+// sampler, seed 7, varying sigma0, sigma2, Fc, Fs, vs, T_air, K_air by up to +-20 %. The fit:1x20
+// draw, around a fitted plant, is the next case.
 TEST(CController, PpcSmcTwentyPlantsBitEqual) {
   const std::vector<PlantParams<double>> plants =
       tune::SamplePlants(TruePlant(), tune::ParseVariation("box:20x20"), 20, nullptr, "lab-stage-true.json");
