@@ -116,13 +116,13 @@ TEST(ExportCSource, BadInputsAreRefused) {
   no_mass.stage.m = 0.0;
   EXPECT_THROW(MakeControllerCSource({PiDGains{}}, no_mass, Prov(), {1e-4, 1.0}), InputError);
   PlantParams<double> huge = model;
-  huge.valve.K_air = 1e300;  // no float
+  huge.valve.K_air = 1e300;  // no float, and no valve: the plant's plausibility check refuses it first
   try {
     MakeControllerCSource({PdD2Gains{}}, model, Prov(), {1e-4, 1.0});
     MakeControllerCSource({PiDGains{}}, huge, Prov(), {1e-4, 1.0});
     ADD_FAILURE() << "K_air = 1e300 accepted";
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("k_K_air"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("K_air"), std::string::npos) << e.what();
   }
 }
 
