@@ -55,14 +55,10 @@ void RunCompare(const CompareArgs& a) {
   const PlantFile model = a.model.empty() ? plant : ReadPlantFile(a.model);
   Experiment x = BuildExperiment(a.experiment);
   {
-    // The stage's own sample period and noise: from the fitted plant's logs (the model copy's,
-    // else the plant's) unless given.
-    const bool model_fitted = model.extra.contains("fit");
-    const PlantFile& fitted = model_fitted ? model : plant;
+    // The stage's own sample period and noise: from the fitted plant's logs unless given.
+    const SamplingFit f = FitForSampling(plant, a.plant, model, a.model);
     DefaultToFittedLogs(x, a.experiment.dt.has_value(), a.experiment.noise.has_value(),
-                        a.experiment.experiment,
-                        fitted.extra.contains("fit") ? fitted.extra.at("fit") : nlohmann::json(),
-                        model_fitted && !a.model.empty() ? a.model : a.plant, "compare", a.quiet);
+                        a.experiment.experiment, f.fit, f.source, "compare", a.quiet);
   }
   tune::Requirements req;
   if (!a.require.empty()) {

@@ -126,6 +126,13 @@ ExperimentOrigin DefaultToFittedLogs(Experiment& x, bool dt_flag, bool noise_fla
   return o;
 }
 
+SamplingFit FitForSampling(const PlantFile& plant, const std::string& plant_path, const PlantFile& model,
+                           const std::string& model_path) {
+  if (plant.extra.contains("fit")) return {plant.extra.at("fit"), plant_path};
+  if (!model_path.empty() && model.extra.contains("fit")) return {model.extra.at("fit"), model_path};
+  return {nlohmann::json(), plant_path};
+}
+
 std::vector<std::string> ExperimentInputs(const ExperimentFlags& f) {
   std::vector<std::string> in;
   if (!f.experiment.empty()) {

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "pneutune/io/fit_sampling.h"
+#include "pneutune/io/params_json.h"
 #include "pneutune/sim/experiment.h"
 
 namespace pneutune::app {
@@ -41,6 +42,15 @@ std::string GivenBy(bool flag_given, const std::string& flag, const std::string&
 ExperimentOrigin DefaultToFittedLogs(Experiment& x, bool dt_flag, bool noise_flag,
                                      const std::string& experiment_file, const nlohmann::json& fit,
                                      const std::string& plant_path, const std::string& command, bool quiet);
+
+/// The fit section the sampling defaults come from: the plant's, else the model copy's (the logs
+/// were taken on the stage both describe); null when neither was fitted. `source` names its file.
+struct SamplingFit {
+  nlohmann::json fit;
+  std::string source;
+};
+SamplingFit FitForSampling(const PlantFile& plant, const std::string& plant_path, const PlantFile& model,
+                           const std::string& model_path);
 
 /// The files the flags read (--experiment, --trajectory): outputs must not overwrite them.
 std::vector<std::string> ExperimentInputs(const ExperimentFlags& f);

@@ -266,6 +266,25 @@ void PrintSummary(const tune::TuneResult& r, const tune::TuneOptions& o) {
                 req.ToText().c_str(), steps.size());
     for (const auto& v : tune::JudgeRequirements(req, r.best_detail.metrics, steps)) {
       std::printf("    %s\n", v.Text().c_str());
+      if (v.held()) continue;
+      // How far the missed one is from reach: the tightest limit any evaluated gain set held.
+      for (const auto& [name, value] : r.tightest_reached) {
+        if (name != v.name) continue;
+        tune::RequirementVerdict t = v;
+        if (value) {
+          t.worst = *value;
+          std::printf(
+              "      the tightest any evaluated gain set held on every scenario: %s (that set may miss the "
+              "others)\n",
+              t.WorstText().c_str());
+        } else {
+          std::printf(
+              "      no evaluated gain set came within %g times the limit on every scenario (runs diverged, "
+              "never "
+              "settled or missed it by more)\n",
+              1.0 + tune::kRequirementCap);
+        }
+      }
     }
     if (r.best.kind() == ControllerKind::kPpcSmc && req.band_m) {
       const auto& g = std::get<PpcSmcGains>(r.best.gains);
@@ -316,10 +335,9 @@ void RunOptimize(const OptimizeArgs& a) {
   {
     // Tune at the stage's own sample period and noise (the fitted plant's logs) unless given: the
     // filters and the model copy are discretised for dt, and the tuned gains are only good at it.
-    const bool model_fitted = !a.model.empty() && !fit.is_object() && model.extra.contains("fit");
+    const SamplingFit f = FitForSampling(plant, a.plant, model, a.model);
     o.experiment_origin = DefaultToFittedLogs(o.experiment, a.dt.has_value(), a.noise.has_value(),
-                                              a.experiment, model_fitted ? model.extra.at("fit") : fit,
-                                              model_fitted ? a.model : a.plant, "optimize", a.quiet);
+                                              a.experiment, f.fit, f.source, "optimize", a.quiet);
   }
 
   if (!a.quiet) {

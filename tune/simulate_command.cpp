@@ -106,12 +106,9 @@ void RunSimulate(const SimulateArgs& a) {
   const GainsFile gains = ReadGainsFile(a.gains);
   Experiment x = BuildExperiment(a.experiment);
   {
-    const bool model_fitted = model.extra.contains("fit");
-    const PlantFile& fitted = model_fitted ? model : plant;
+    const SamplingFit f = FitForSampling(plant, a.plant, model, a.model);
     DefaultToFittedLogs(x, a.experiment.dt.has_value(), a.experiment.noise.has_value(),
-                        a.experiment.experiment,
-                        fitted.extra.contains("fit") ? fitted.extra.at("fit") : nlohmann::json(),
-                        model_fitted && !a.model.empty() ? a.model : a.plant, "simulate", a.quiet);
+                        a.experiment.experiment, f.fit, f.source, "simulate", a.quiet);
   }
 
   CsvTrace trace(a.out, a.as_log);

@@ -131,7 +131,6 @@ ClosedLoopObjective::Detail ClosedLoopObjective::EvaluateSpec(const ControllerSp
   if (options_.max_chattering_V_per_s > 0)
     d.eval.constraints[2] = chat / options_.max_chattering_V_per_s - 1.0;
   // Requirements: the worst scenario of each; a diverged run misses every one (g = the cap).
-  constexpr double kRequirementCap = 10.0;
   if (options_.requirements.any()) {
     for (std::size_t i = 0; i < n; ++i) {
       const std::vector<RequirementCheck> checks =

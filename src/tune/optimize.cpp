@@ -115,6 +115,7 @@ class OptimizationRun {
   // Answers the first evaluations from a checkpoint's journal (see OptimizeOptions::resume).
   void Resume(const CheckpointState& s) { replay_ = &s.journal; }
   std::size_t replayed() const { return replay_pos_; }
+  const std::vector<double>& min_constraints() const { return min_constraints_; }
 
   bool has_best() const { return best_valid_; }
   const std::vector<double>& best_x() const { return best_x_; }
@@ -210,6 +211,10 @@ class OptimizationRun {
       ++call_evals_;
     }
     journal_.push_back({last_x_, last_});
+    if (min_constraints_.empty()) min_constraints_ = last_.constraints;
+    for (std::size_t i = 0; i < min_constraints_.size(); ++i) {
+      min_constraints_[i] = std::min(min_constraints_[i], last_.constraints[i]);
+    }
     have_last_ = true;
     ++evaluations_;
     ++stage_evals_;
@@ -259,7 +264,8 @@ class OptimizationRun {
   bool interrupted_ = false;
   const std::vector<JournalEntry>* replay_ = nullptr;  // a resumed checkpoint's journal
   std::size_t replay_pos_ = 0;
-  std::vector<JournalEntry> journal_;  // every evaluation so far, for checkpoints
+  std::vector<JournalEntry> journal_;    // every evaluation so far, for checkpoints
+  std::vector<double> min_constraints_;  // per constraint, the lowest value evaluated
   std::exception_ptr error_;
   std::vector<Visited> visited_;  // feasible evaluations, in order
 };
@@ -524,6 +530,7 @@ OptimizeResult Optimize(const Problem& problem, const OptimizeOptions& options) 
   result.feasible = runner.best_feasible();
   result.evaluations = runner.evaluations();
   result.replayed = runner.replayed();
+  result.min_constraints = runner.min_constraints();
   result.elapsed_s = runner.Elapsed();
   ResolveFlatOptimum(runner, options, result);
   if (options.checkpoint) options.checkpoint(runner.State(result.interrupted ? runner.stage() : "done"));

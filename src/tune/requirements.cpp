@@ -183,6 +183,16 @@ std::string RequirementVerdict::WorstText() const {
   return buf;
 }
 
+std::optional<double> TightestReached(const Requirements& req, const std::string& name, double g_min) {
+  if (!(g_min < kRequirementCap)) return std::nullopt;
+  std::optional<double> limit;
+  if (name == "settle") limit = req.settle_s;
+  if (name == "band") limit = req.band_m;
+  if (name == "overshoot" && req.overshoot && *req.overshoot > 0.0) limit = req.overshoot;
+  if (!limit) return std::nullopt;
+  return *limit * (1.0 + g_min);
+}
+
 std::string RequirementVerdict::Text() const {
   const char* what = name == "settle" ? "settling time" : name == "band" ? "steady-state error" : "overshoot";
   char buf[200];

@@ -58,7 +58,8 @@ nlohmann::json ObjectiveJson(const ObjectiveOptions& o) {
 // Each requirement at the best point: its limit, the worst scenario's value, and whether every
 // scenario held it.
 nlohmann::json RequirementsJson(const Requirements& req, const ScenarioSet& set,
-                                const ClosedLoopObjective::Detail& best) {
+                                const ClosedLoopObjective::Detail& best,
+                                const std::vector<std::pair<std::string, std::optional<double>>>& tightest) {
   std::vector<double> steps;
   for (const Scenario& s : set.scenarios) steps.push_back(s.step);
   nlohmann::json j = nlohmann::json::object();
@@ -70,6 +71,10 @@ nlohmann::json RequirementsJson(const Requirements& req, const ScenarioSet& set,
                  {"runs", v.runs},
                  {"held_runs", v.held_runs},
                  {"held", v.held()}};
+    for (const auto& [name, value] : tightest) {
+      if (name == v.name)
+        j[v.name]["tightest_held_by_any_evaluation"] = value ? nlohmann::json(*value) : nlohmann::json();
+    }
     all = all && v.held();
   }
   j["held"] = all;
@@ -375,6 +380,14 @@ TuneResult Tune(const PlantParams<double>& plant, const PlantParams<double>& mod
   }
   r.optimization = Optimize(problem, opt);
   r.best_detail = objective.Evaluate(r.optimization.x);
+  {
+    const std::vector<std::string> names = ConstraintNames(options.objective);
+    for (std::size_t i = 0; i < names.size() && i < r.optimization.min_constraints.size(); ++i) {
+      if (i < 3) continue;  // envelope, saturation, chattering; the requirements follow
+      r.tightest_reached.emplace_back(names[i], TightestReached(options.objective.requirements, names[i],
+                                                                r.optimization.min_constraints[i]));
+    }
+  }
   r.best = r.best_detail.spec;
   dispatch.Finish();
   r.mpi_stats = dispatch.stats();
@@ -461,7 +474,8 @@ nlohmann::json TuningSection(const TuneResult& r, const TuneOptions& options, co
   for (std::size_t i = 0; i < names.size(); ++i) cons[names[i]] = r.best_detail.eval.constraints[i];
   t["constraints"] = cons;
   if (options.objective.requirements.any()) {
-    t["requirements"] = RequirementsJson(options.objective.requirements, r.scenarios, r.best_detail);
+    t["requirements"] =
+        RequirementsJson(options.objective.requirements, r.scenarios, r.best_detail, r.tightest_reached);
   }
   nlohmann::json vars = nlohmann::json::array();
   const std::vector<double> values = r.space.Values(r.optimization.x);

@@ -186,3 +186,20 @@ TEST(Requirements, SetThePpcSmcFunnel) {
 
 }  // namespace
 }  // namespace pneutune::tune
+
+namespace pneutune::tune {
+namespace {
+
+TEST(Requirements, TightestReachedIsTheLimitScaledByTheLowestConstraint) {
+  const Requirements req = ParseRequirements("settle=0.2s,band=20um,overshoot=5%");
+  // g = worst/limit − 1: a lowest g of 0.35 on settle means some gain set settled every scenario in 0.27 s.
+  EXPECT_DOUBLE_EQ(*TightestReached(req, "settle", 0.35), 0.2 * 1.35);
+  EXPECT_DOUBLE_EQ(*TightestReached(req, "band", -0.5), 10e-6);  // held with room: half the band
+  EXPECT_DOUBLE_EQ(*TightestReached(req, "overshoot", 1.0), 0.1);
+  EXPECT_FALSE(TightestReached(req, "settle", kRequirementCap));  // every evaluated set diverged
+  EXPECT_FALSE(TightestReached(ParseRequirements("overshoot=0%"), "overshoot", 0.5));  // scaled per step
+  EXPECT_FALSE(TightestReached(ParseRequirements("band=20um"), "settle", 0.1));        // not required
+}
+
+}  // namespace
+}  // namespace pneutune::tune

@@ -162,6 +162,9 @@ struct OptimizeResult {
   /// order evaluated, a resumed run's replayed ones included).
   std::vector<std::vector<double>> near_optimal;
   bool interrupted = false;  ///< a stop was requested (StopRequested()) before the end
+  /// The lowest value each constraint took over all evaluations (as the search saw them): how
+  /// close the search came to meeting it, when no point met them all.
+  std::vector<double> min_constraints;
   bool resumed = false;
   std::size_t replayed = 0;  ///< evaluations answered from the resumed checkpoint's journal
   double elapsed_s = 0.0;

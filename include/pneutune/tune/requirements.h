@@ -66,6 +66,18 @@ struct RequirementVerdict {
   std::string Text() const;
 };
 
+/// The constraint value of a requirement whose run diverged or never settled (a finite cap, so the
+/// search still ranks such points).
+inline constexpr double kRequirementCap = 10.0;
+
+/// The tightest value of requirement `name` that one gain set held over every scenario, from the
+/// lowest constraint value g_min the search saw for it (closed_loop_objective: g = worst/limit − 1
+/// over the scenarios, capped at 10 for a run that diverged or never settled): limit·(1 + g_min).
+/// nullopt when the search never got below the cap, and for "overshoot = 0", whose constraint is
+/// scaled per step. It tells how far a missed requirement is from reach, e.g. "settle <= 0.2 s
+/// missed; 0.27 s was held" (by a gain set that may have missed the others).
+std::optional<double> TightestReached(const Requirements& req, const std::string& name, double g_min);
+
 /// Every requirement over `runs`, run i with reference step steps[i] [m].
 std::vector<RequirementVerdict> JudgeRequirements(const Requirements& req, const std::vector<Metrics>& runs,
                                                   const std::vector<double>& steps);

@@ -81,6 +81,9 @@ struct TuneResult {
   /// ppc-smc under --require band: the start gains with the funnel the requirements set, the point
   /// the search starts from (start_detail keeps the start's own funnel).
   std::optional<ClosedLoopObjective::Detail> start_in_space_detail;
+  /// Per requirement (Requirements::Names order): the tightest value some evaluated gain set held
+  /// over every scenario (TightestReached), nullopt where none did.
+  std::vector<std::pair<std::string, std::optional<double>>> tightest_reached;
   OptimizeResult optimization;
   std::size_t threads = 1;  ///< scenario threads of this rank
   std::string fingerprint;
