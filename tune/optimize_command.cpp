@@ -245,18 +245,20 @@ void PrintSummary(const tune::TuneResult& r, const tune::TuneOptions& o) {
     std::printf("  %-12s = %-12.6g [%g, %g]%s\n", v.name.c_str(), values[i], v.lower, v.upper,
                 at_bound ? "  (at bound)" : "");
   }
-  std::printf("  %-22s %10s %10s %9s %9s %9s %7s %8s %9s %s\n", "scenario", "ITAE m·s²", "start", "settle s",
-              "sse um", "MAE um", "max|u|", "sat s", "chat V/s", "envelope");
+  std::printf("  %-22s %10s %10s %9s %9s %9s %7s %8s %9s %-8s %s\n", "scenario", "ITAE m·s²", "start",
+              "settle s", "sse um", "MAE um", "max|u|", "sat s", "chat V/s", "envelope", "settling band");
   for (std::size_t i = 0; i < r.scenarios.scenarios.size(); ++i) {
     const Metrics& m = r.best_detail.metrics[i];
     const Metrics& m0 = r.start_detail.metrics[i];
-    std::printf("  %-22s %10.4g %10.4g %9.4f %9.4g %9.4g %7.3f %8.4f %9.4g %s\n",
+    // Each row names the band its settling time was measured in (a relative one differs per step).
+    std::printf("  %-22s %10.4g %10.4g %9.4f %9.4g %9.4g %7.3f %8.4f %9.4g %-8s %s\n",
                 r.scenarios.scenarios[i].label.c_str(), m.itae_m_s2, m0.itae_m_s2, m.settling_time_s,
                 m.steady_state_error_m * 1e6, m.mae_m * 1e6, m.max_abs_u_V, m.time_in_saturation_s,
                 m.chattering_V / o.experiment.duration,
                 m.diverged           ? "DIVERGED"
                 : m.envelope_defined ? (m.envelope_violated ? "VIOLATED" : "held")
-                                     : "-");
+                                     : "-",
+                SettlingBandText(m).c_str());
   }
   if (o.objective.requirements.any()) {
     std::vector<double> steps;
