@@ -48,12 +48,16 @@ std::vector<LogData> ReadLogs(const std::vector<std::string>& paths, const LogRe
   limits.max_y_range = a.travel;
   // A command beyond 10 × the DAC range is no voltage this stage was driven with (a log in mV).
   limits.max_abs_u = 10.0 * std::max(std::abs(plant.valve.u_min), std::abs(plant.valve.u_max));
+  // At rest the command sits at the valve's null, u = −u_bias, a few % of the DAC range from 0.
+  limits.u_rest_max = 0.2 * std::max(std::abs(plant.valve.u_min), std::abs(plant.valve.u_max));
   std::vector<LogData> logs;
   logs.reserve(paths.size());
+  std::vector<LogProblem> problems;  // of every log, so that one run reports them all
   for (const auto& path : paths) {
     logs.push_back(ReadLogCsv(path, columns, 3, format));
-    CheckLogPlausible(logs.back(), limits);
+    for (LogProblem& p : LogPlausibilityProblems(logs.back(), limits)) problems.push_back(std::move(p));
   }
+  if (!problems.empty()) throw InputError(LogProblemsText(problems));
   return logs;
 }
 

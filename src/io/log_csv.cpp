@@ -651,9 +651,10 @@ LogData ParseLogCsv(std::string_view text, const std::string& source, const Colu
   return log;
 }
 
-void CheckLogPlausible(const LogData& log, const LogLimits& limits) {
+std::vector<LogProblem> LogPlausibilityProblems(const LogData& log, const LogLimits& limits) {
+  std::vector<LogProblem> problems;
   const std::size_t n = log.size();
-  if (n < 2) return;
+  if (n < 2) return problems;
   const LogUnits& units = log.format.units;
   const double duration = log.t.back() - log.t.front();
   const double dt = log.median_dt;
@@ -668,41 +669,107 @@ void CheckLogPlausible(const LogData& log, const LogLimits& limits) {
   };
   if (dt < limits.min_dt || dt > limits.max_dt || duration > limits.max_duration) {
     const std::string fits = time_unit_that_fits();
-    std::string what = log.path + ": median sample interval " + Num(dt) + " s (" + Num(1.0 / dt) +
-                       " Hz) over " + Num(duration) + " s, read with t in " + units.t +
-                       ": a stage log is sampled at 50 Hz to 10 MHz and lasts at most " +
-                       Num(limits.max_duration) + " s";
+    LogProblem p;
+    p.message = log.path + ": median sample interval " + Num(dt) + " s (" + Num(1.0 / dt) + " Hz) over " +
+                Num(duration) + " s, read with t in " + units.t +
+                ": a stage log is sampled at 50 Hz to 10 MHz and lasts at most " + Num(limits.max_duration) +
+                " s";
     if (!fits.empty() && fits != units.t) {
-      what += "; this looks like time in " + fits + ": give --units t=" + fits;
+      p.message += "; this looks like time in " + fits + ": give --units t=" + fits;
+      p.units = "t=" + fits;
     }
-    throw InputError(what);
+    problems.push_back(p);
   }
   const auto [y_lo, y_hi] = std::minmax_element(log.y.begin(), log.y.end());
   const double y_range = *y_hi - *y_lo;
-  if (y_range > limits.max_y_range) {
-    std::string what = log.path + ": y spans " + Num(y_range) + " m (" + Num(*y_lo) + " to " + Num(*y_hi) +
-                       " m), read with y in " + units.y + ", more than the stage travel " +
-                       Num(limits.max_y_range) + " m";
+  double u_abs_max = 0.0;
+  for (const double u : log.u) u_abs_max = std::max(u_abs_max, std::abs(u));
+  const auto [u_lo, u_hi] = std::minmax_element(log.u.begin(), log.u.end());
+  const double u_range = *u_hi - *u_lo;
+  // u and y exchanged: a "position" spanning volts beside a "command" spanning millimetres. Said
+  // before the units hints, which would otherwise read the volts as millimetres.
+  const bool swapped = y_range > limits.max_y_range && y_range <= 100.0 && u_range > 0.0 && u_range <= 0.05;
+  if (swapped) {
+    LogProblem p;
+    p.message = log.path + ": y spans " + Num(y_range) + " (read as m) and u only " + Num(u_range) +
+                " (read as V): u and y look exchanged; give --columns u=<the y column>,y=<the u column>";
+    p.columns = true;
+    problems.push_back(p);
+  } else if (y_range > limits.max_y_range) {
+    LogProblem p;
+    p.message = log.path + ": y spans " + Num(y_range) + " m (" + Num(*y_lo) + " to " + Num(*y_hi) +
+                " m), read with y in " + units.y + ", more than the stage travel " + Num(limits.max_y_range) +
+                " m";
     for (const auto& d : kLengthUnits) {
       if (d.scale < units.y_scale && y_range * d.scale / units.y_scale <= limits.max_y_range) {
-        what += "; this looks like a position in " + std::string(d.name) + ": give --units y=" + d.name;
+        p.message += "; this looks like a position in " + std::string(d.name) + ": give --units y=" + d.name;
+        p.units = "y=" + std::string(d.name);
         break;
       }
     }
-    throw InputError(what + " (or, for a stage that travels further, --travel M)");
+    p.message += " (or, for a stage that travels further, --travel M)";
+    problems.push_back(p);
   }
-  if (limits.max_abs_u > 0.0) {
-    double u_max = 0.0;
-    for (const double u : log.u) u_max = std::max(u_max, std::abs(u));
-    if (u_max > limits.max_abs_u) {
-      std::string what = log.path + ": |u| reaches " + Num(u_max) + " V, read with u in " + units.u +
-                         ", more than " + Num(limits.max_abs_u) + " V (10 times the plant's DAC limit)";
-      if (units.u_scale == 1.0 && u_max * 1e-3 <= limits.max_abs_u) {
-        what += "; this looks like a command in mV: give --units u=mV";
+  if (!swapped && limits.max_abs_u > 0.0 && u_abs_max > limits.max_abs_u) {
+    LogProblem p;
+    p.message = log.path + ": |u| reaches " + Num(u_abs_max) + " V, read with u in " + units.u +
+                ", more than " + Num(limits.max_abs_u) + " V (10 times the plant's DAC limit)";
+    if (units.u_scale == 1.0 && u_abs_max * 1e-3 <= limits.max_abs_u) {
+      p.message += "; this looks like a command in mV: give --units u=mV";
+      p.units = "u=mV";
+    }
+    problems.push_back(p);
+  } else if (!swapped && limits.u_rest_max > 0.0) {
+    // At rest (the first samples, before y has moved by a tenth of its span) the command sits at
+    // the valve's null, within a few percent of the DAC range of 0 V. A 0–10 V valve voltage with
+    // its null at 5 V, or an offset channel, sits at volts instead.
+    const double settle_y = 0.1 * y_range;
+    std::vector<double> rest;
+    for (std::size_t k = 0; k < n && std::abs(log.y[k] - log.y[0]) <= settle_y; ++k) rest.push_back(log.u[k]);
+    if (rest.size() >= 10) {
+      auto mid = rest.begin() + static_cast<std::ptrdiff_t>(rest.size() / 2);
+      std::nth_element(rest.begin(), mid, rest.end());
+      if (std::abs(*mid) > limits.u_rest_max) {
+        LogProblem p;
+        p.message = log.path + ": u sits at " + Num(*mid) + " V at rest (the median of the first " +
+                    std::to_string(rest.size()) + " samples, before y moves), more than " +
+                    Num(limits.u_rest_max) +
+                    " V from 0: pneutune's u is the command about the valve's null (0 V at rest, u_bias "
+                    "apart); a valve voltage logged with its null at " +
+                    Num(*mid) + " V must have it subtracted before the fit";
+        problems.push_back(p);
       }
-      throw InputError(what);
     }
   }
+  return problems;
+}
+
+std::string LogProblemsText(const std::vector<LogProblem>& problems) {
+  std::string out;
+  std::vector<std::string> units;
+  bool columns = false;
+  for (const LogProblem& p : problems) {
+    out += (out.empty() ? "" : "\n  and ") + p.message;
+    if (!p.units.empty() && std::find(units.begin(), units.end(), p.units) == units.end())
+      units.push_back(p.units);
+    columns = columns || p.columns;
+  }
+  if (problems.size() > 1 && (!units.empty() || columns)) {
+    // Every fix at once, so that one run finds them all.
+    std::string flags;
+    if (!units.empty()) {
+      flags = "--units ";
+      for (std::size_t i = 0; i < units.size(); ++i) flags += (i ? "," : "") + units[i];
+    }
+    if (columns) flags += std::string(flags.empty() ? "" : " ") + "--columns u=...,y=...";
+    out += "\n  (all of these at once: " + flags + ")";
+  }
+  return out;
+}
+
+void CheckLogPlausible(const LogData& log, const LogLimits& limits) {
+  const std::vector<LogProblem> problems = LogPlausibilityProblems(log, limits);
+  if (!problems.empty()) throw InputError(LogProblemsText(problems));
 }
 
 }  // namespace pneutune

@@ -426,6 +426,52 @@ std::string PlausibilityError(const std::string& text, const LogFormat& f = {}) 
   return "";
 }
 
+TEST_F(LogCsv, PlausibilityReportsEveryProblemAtOnceWithTheFlagsThatFixThem) {
+  LogLimits limits;
+  limits.max_abs_u = 50.0;
+  limits.u_rest_max = 1.0;  // 20 % of a ±5 V DAC
+  // t in ms and y in mm, read as s and m: both problems in one message, then both flags together.
+  const LogData both = ParseLogCsv(StepLogText(1e3, 1e3, 1), "lab.csv", {}, 3, {});
+  const std::vector<LogProblem> p = LogPlausibilityProblems(both, limits);
+  ASSERT_EQ(p.size(), 2u);
+  EXPECT_EQ(p[0].units, "t=ms");
+  EXPECT_EQ(p[1].units, "y=mm");
+  const std::string text = LogProblemsText(p);
+  EXPECT_EQ(text.rfind("lab.csv: median sample interval", 0), 0u) << text;
+  EXPECT_NE(text.find("\n  and lab.csv: y spans"), std::string::npos) << text;
+  EXPECT_NE(text.find("(all of these at once: --units t=ms,y=mm)"), std::string::npos) << text;
+  // u and y exchanged: a 1 mm step read as u (0 to 1e-3 "V") beside a 0.3 V command read as y.
+  std::string swapped = "t,u,y\n";
+  for (int k = 0; k < 200; ++k) {
+    const double t = 1e-3 * k;
+    swapped += std::to_string(t) + "," + (k < 100 ? "0" : "0.001") + "," + (k < 100 ? "0" : "0.3") + "\n";
+  }
+  const std::vector<LogProblem> sw =
+      LogPlausibilityProblems(ParseLogCsv(swapped, "sw.csv", {}, 3, {}), limits);
+  ASSERT_EQ(sw.size(), 1u) << LogProblemsText(sw);  // not also "looks like mm": the exchange explains it
+  EXPECT_TRUE(sw[0].columns);
+  EXPECT_NE(sw[0].message.find("u and y look exchanged; give --columns"), std::string::npos) << sw[0].message;
+  // A 0–10 V valve voltage with its null at 5 V: u sits at 5 V at rest.
+  std::string offset = "t,u,y\n";
+  for (int k = 0; k < 200; ++k) {
+    offset +=
+        std::to_string(1e-3 * k) + "," + (k < 100 ? "5" : "5.3") + "," + (k < 100 ? "0" : "0.001") + "\n";
+  }
+  const std::vector<LogProblem> off =
+      LogPlausibilityProblems(ParseLogCsv(offset, "off.csv", {}, 3, {}), limits);
+  ASSERT_EQ(off.size(), 1u) << LogProblemsText(off);
+  EXPECT_NE(off[0].message.find("off.csv: u sits at 5 V at rest (the median of the first 100 samples"),
+            std::string::npos)
+      << off[0].message;
+  // The same log about 0 V is fine.
+  std::string centred = "t,u,y\n";
+  for (int k = 0; k < 200; ++k) {
+    centred +=
+        std::to_string(1e-3 * k) + "," + (k < 100 ? "0" : "0.3") + "," + (k < 100 ? "0" : "0.001") + "\n";
+  }
+  EXPECT_TRUE(LogPlausibilityProblems(ParseLogCsv(centred, "ok.csv", {}, 3, {}), limits).empty());
+}
+
 TEST_F(LogCsv, PlausibilityNamesTheUnitFlag) {
   EXPECT_EQ(PlausibilityError(StepLogText(1, 1, 1)), "");
   // In ms: dt 0.1 "s" over 3000 "s" (the case).

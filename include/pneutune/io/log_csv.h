@@ -94,11 +94,27 @@ struct LogLimits {
   double max_duration = 3600;  ///< [s]
   double max_y_range = 0.1;    ///< largest span of y [m]: the stage travel (--travel)
   double max_abs_u = 0.0;      ///< largest |u| [V]; 0 = not checked (apps: 10 × the DAC limit)
+  double u_rest_max = 0.0;     ///< largest |u| at rest [V]; 0 = not checked (apps: 20 % of the DAC limit)
 };
 
-/// Throws InputError "file: ..." when the log's sample interval, duration, y span or |u| is
-/// outside `limits`; the message names the unit the values look like and the flag that reads them
-/// (--units t=ms, --units y=mm, --units u=mV; --travel for a longer stage).
+/// One implausible thing about a log: the message ("file: ..."), and the --units item or the
+/// --columns exchange that would fix it, if one would.
+struct LogProblem {
+  std::string message;
+  std::string units;     ///< e.g. "t=ms" ("" if no unit fits)
+  bool columns = false;  ///< u and y look exchanged
+};
+
+/// Every problem CheckLogPlausible finds, not only the first.
+std::vector<LogProblem> LogPlausibilityProblems(const LogData& log, const LogLimits& limits);
+
+/// The problems as one message, one line each, closed by the flag set that fixes all of them.
+std::string LogProblemsText(const std::vector<LogProblem>& problems);
+
+/// Throws InputError "file: ..." when the log's sample interval, duration, y span, |u| or u at
+/// rest is outside `limits`, or u and y look exchanged — every such problem at once; the message
+/// names the unit the values look like and the flag that reads them (--units t=ms, --units y=mm,
+/// --units u=mV, --columns; --travel for a longer stage).
 void CheckLogPlausible(const LogData& log, const LogLimits& limits);
 
 }  // namespace pneutune
