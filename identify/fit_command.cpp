@@ -177,7 +177,7 @@ void RunFit(const FitArgs& a) {
     std::vector<std::string> plotted = a.logs;
     plotted.insert(plotted.end(), a.validate.begin(), a.validate.end());
     for (const FitPlotNames& n : FitPlotFiles(a.plot, plotted)) {
-      for (const std::string& f : {n.csv, n.svg, n.script}) {
+      for (const std::string& f : {n.csv, n.png, n.svg, n.script}) {
         RefuseOverwrite(f, inputs);
         for (const auto& [flag, path] : {std::pair{"--out", a.out}, std::pair{"--report", a.report}}) {
           if (!path.empty() && SameFile(path, f)) {
@@ -308,8 +308,9 @@ void AddFitCommand(CLI::App& app) {
   AddLogReadOptions(cmd, a->log_format);
   cmd->add_option("--validate", a->validate, "Held-out log scored with the fitted parameters (repeatable)")
       ->type_name("LOG.csv");
-  cmd->add_option("--plot", a->plot,
-                  "Directory for plots (SVG via gnuplot) of measured vs fitted y and residuals")
+  cmd->add_option(
+         "--plot", a->plot,
+         "Directory for plots (PNG, and SVG beside it, via gnuplot) of measured vs fitted y and residuals")
       ->type_name("DIR");
   cmd->add_option("--report", a->report, "Also write the printed report to this file")->type_name("FILE");
   cmd->add_option("--method", a->method,

@@ -9,6 +9,7 @@
 #include "pneutune/io/atomic_file.h"
 #include "pneutune/io/csv_writer.h"
 #include "pneutune/io/error.h"
+#include "pneutune/io/gnuplot.h"
 
 namespace pneutune {
 namespace {
@@ -44,8 +45,8 @@ std::vector<FitPlotNames> FitPlotFiles(const std::string& dir, const std::vector
   for (std::size_t i = 0; i < log_paths.size(); ++i) {
     const std::string stem = Stem(log_paths[i], i, used);
     const std::filesystem::path d(dir);
-    out.push_back({stem, (d / (stem + "-fit.csv")).string(), (d / (stem + "-fit.svg")).string(),
-                   (d / (stem + "-fit.gp")).string()});
+    out.push_back({stem, (d / (stem + "-fit.csv")).string(), (d / (stem + "-fit.png")).string(),
+                   (d / (stem + "-fit.svg")).string(), (d / (stem + "-fit.gp")).string()});
   }
   return out;
 }
@@ -58,7 +59,12 @@ PlotOutcome WriteFitPlots(const std::string& dir, const std::vector<LogData>& lo
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw InputError("--plot " + dir + ": cannot create the directory: " + ec.message());
-  const bool gnuplot = GnuplotAvailable();
+  // The image terminal compare uses (pngcairo, else png; svg when gnuplot has neither), and an SVG
+  // beside each PNG.
+  const std::string gnuplot_exe = FindOnPath("gnuplot");
+  const bool gnuplot = !gnuplot_exe.empty();
+  const GnuplotTerminal terminal = gnuplot ? ChooseGnuplotTerminal(gnuplot_exe, 900, 700) : GnuplotTerminal{};
+  const bool png = terminal.ext == ".png";
   std::vector<std::string> paths;
   for (const LogData& log : logs) paths.push_back(log.path);
   const std::vector<FitPlotNames> names = FitPlotFiles(dir, paths);
@@ -67,6 +73,7 @@ PlotOutcome WriteFitPlots(const std::string& dir, const std::vector<LogData>& lo
     const LogFitStats& st = stats[i];
     const std::string& stem = names[i].stem;
     const std::string& csv_path = names[i].csv;
+    const std::string& png_path = names[i].png;
     const std::string& svg_path = names[i].svg;
     {
       CsvWriter csv(csv_path, {"t", "y", "y_fit", "y_segments", "residual", "residual_segments"});
@@ -81,33 +88,40 @@ PlotOutcome WriteFitPlots(const std::string& dir, const std::vector<LogData>& lo
     }
     out.files.push_back(csv_path);
     if (!gnuplot) continue;
-    std::ostringstream gp;
     char title[256];
     std::snprintf(title, sizeof title, "%s: fit %.3f %% (free run), %.3f %% (segments)", stem.c_str(),
                   st.fit_percent, st.fit_percent_segments);
+    std::ostringstream plot;
+    plot << "set datafile separator ','\nset datafile missing 'nan'\n"
+         << "set multiplot layout 2,1 title " << GpQuote(title) << " noenhanced\n"
+         << "set grid\nset ylabel 'y [mm]'\nset key top left\n"
+         << "plot " << GpQuote(csv_path)
+         << " skip 1 using 1:($2*1e3) with lines lw 1 title 'measured', '' skip 1 "
+         << "using 1:($3*1e3) with lines lw 1 dt 2 title 'fitted (free run)'\n"
+         << "set xlabel 't [s]'\nset ylabel 'y - fit [um]'\n"
+         << "plot " << GpQuote(csv_path)
+         << " skip 1 using 1:($5*1e6) with lines lw 1 title 'residual (free run)', '' "
+         << "skip 1 using 1:($6*1e6) with lines lw 1 title 'residual (segments)'\n"
+         << "unset multiplot\n";
+    std::ostringstream gp;
+    if (png) {
+      gp << "set terminal " << terminal.terminal << "\nset output " << GpQuote(png_path) << "\n"
+         << plot.str() << "reset\n";  // the SVG from the same defaults (reset keeps the terminal)
+    }
     gp << "set terminal svg size 900,700 dynamic enhanced font 'sans,11'\n"
        << "set output " << GpQuote(svg_path) << "\n"
-       << "set datafile separator ','\nset datafile missing 'nan'\n"
-       << "set multiplot layout 2,1 title " << GpQuote(title) << " noenhanced\n"
-       << "set grid\nset ylabel 'y [mm]'\nset key top left\n"
-       << "plot " << GpQuote(csv_path)
-       << " skip 1 using 1:($2*1e3) with lines lw 1 title 'measured', '' skip 1 "
-       << "using 1:($3*1e3) with lines lw 1 dt 2 title 'fitted (free run)'\n"
-       << "set xlabel 't [s]'\nset ylabel 'y - fit [um]'\n"
-       << "plot " << GpQuote(csv_path)
-       << " skip 1 using 1:($5*1e6) with lines lw 1 title 'residual (free run)', '' "
-       << "skip 1 using 1:($6*1e6) with lines lw 1 title 'residual (segments)'\n"
-       << "unset multiplot\n";
+       << plot.str();
     const std::string& script = names[i].script;
     WriteFileAtomic(script, gp.str());
     const int rc = std::system(("gnuplot " + ShellQuote(script) + " 2>/dev/null").c_str());
     if (rc != 0) {
       out.note = "gnuplot failed on " + script + " (exit " + std::to_string(rc) + ")";
     } else {
+      if (png) out.files.push_back(png_path);
       out.files.push_back(svg_path);
     }
   }
-  if (!gnuplot) out.note = "gnuplot is not installed: wrote the plot data (CSV) only, no SVG";
+  if (!gnuplot) out.note = "gnuplot is not installed: wrote the plot data (CSV) only, no PNG or SVG";
   return out;
 }
 

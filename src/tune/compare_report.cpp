@@ -1,12 +1,8 @@
 // SPDX-License-Identifier: MIT
 #include "pneutune/tune/compare_report.h"
 
-#include <fcntl.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -15,10 +11,9 @@
 
 #include "pneutune/io/atomic_file.h"
 #include "pneutune/io/csv_writer.h"
+#include "pneutune/io/gnuplot.h"
 #include "pneutune/io/json_fields.h"
 #include "pneutune/tune/thread_pool.h"
-
-extern char** environ;
 
 namespace pneutune::tune {
 namespace {
@@ -56,6 +51,15 @@ std::string General(double x, int digits) {
   return buf;
 }
 
+// True if `text` says `phrase` as a whole number ("1 mm step" in "(+1 mm step)", not in "11 mm step").
+bool Mentions(const std::string& text, const std::string& phrase) {
+  for (std::size_t at = text.find(phrase); at != std::string::npos; at = text.find(phrase, at + 1)) {
+    const char before = at == 0 ? ' ' : text[at - 1];
+    if (!std::isdigit(static_cast<unsigned char>(before)) && before != '.') return true;
+  }
+  return false;
+}
+
 // Gnuplot single-quoted string: a quote is written twice.
 std::string GpQuote(const std::string& s) {
   std::string out = "'";
@@ -64,40 +68,6 @@ std::string GpQuote(const std::string& s) {
     if (c == '\'') out += '\'';
   }
   return out + "'";
-}
-
-std::string FindOnPath(const std::string& exe) {
-  const char* path = std::getenv("PATH");
-  if (!path) return "";
-  std::stringstream ss(path);
-  std::string dir;
-  while (std::getline(ss, dir, ':')) {
-    if (dir.empty()) continue;
-    const std::filesystem::path p = std::filesystem::path(dir) / exe;
-    if (::access(p.c_str(), X_OK) == 0) return p.string();
-  }
-  return "";
-}
-
-// Runs argv with stdout/stderr to `log`; returns the exit status (-1 if it could not start).
-int Spawn(const std::vector<std::string>& args, const std::string& log) {
-  std::vector<char*> argv;
-  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&fa, STDOUT_FILENO, STDERR_FILENO);
-  posix_spawn_file_actions_addopen(&fa, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
-  pid_t pid = 0;
-  const int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&fa);
-  if (rc != 0) return -1;
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) return -1;
-  }
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
 std::string ReadSmall(const std::string& path) {
@@ -297,6 +267,19 @@ void WriteRobustnessCsv(const std::string& path, const std::vector<RobustnessRow
   WriteFileAtomic(path, os.str());
 }
 
+std::string ComparisonPlotTitle(const std::string& title, double step_m) {
+  const std::string step = General(step_m * 1e3, 4) + " mm step";
+  const std::string same = "same plant and noise seed";
+  if (title.empty()) return "Step response comparison (" + step + ", " + same + ")";
+  // What the title says already is not said again: "Lab (+1 mm step)" gets "(same plant and noise
+  // seed)", not "(1 mm step, same plant and noise seed)".
+  std::string add;
+  for (const std::string& part : {step, same}) {
+    if (!Mentions(title, part)) add += (add.empty() ? "" : ", ") + part;
+  }
+  return add.empty() ? title : title + " (" + add + ")";
+}
+
 std::string PlotDataFile(const std::string& dir, const std::string& base, std::size_t i) {
   return (std::filesystem::path(dir) / (base + "_" + std::to_string(i + 1) + ".csv")).string();
 }
@@ -334,23 +317,8 @@ PlotResult PlotComparison(const std::vector<CompareRun>& runs, const Experiment&
   }
 
   const std::string gnuplot = FindOnPath("gnuplot");
-  std::string terminal, ext;
   const std::string log = (d / (base + ".gnuplot.log")).string();
-  if (!gnuplot.empty()) {
-    if (Spawn({gnuplot, "-e", "set terminal pngcairo"}, log) == 0) {
-      terminal = "pngcairo size 1100,1300 font ',10'";
-      ext = ".png";
-    } else if (Spawn({gnuplot, "-e", "set terminal png"}, log) == 0) {
-      terminal = "png size 1100,1300";
-      ext = ".png";
-    } else {
-      terminal = "svg size 1100,1300";
-      ext = ".svg";
-    }
-  } else {
-    terminal = "pngcairo size 1100,1300 font ',10'";
-    ext = ".png";
-  }
+  const auto [terminal, ext] = ChooseGnuplotTerminal(gnuplot, 1100, 1300);
   res.image = (d / (base + ext)).string();
   res.script = (d / (base + ".gp")).string();
 
@@ -362,10 +330,7 @@ PlotResult PlotComparison(const std::vector<CompareRun>& runs, const Experiment&
   gp << "set output " << GpQuote(res.image) << "\n";
   gp << "set datafile separator ','\nset datafile missing 'NaN'\nset key autotitle columnhead\n";
   // The title the table carries (compare --title), so two plots of one job tell which is which.
-  const std::string what = General(exp.step * 1e3, 4) + " mm step, same plant and noise seed";
-  gp << "set multiplot layout 4,1 title "
-     << GpQuote(title.empty() ? "Step response comparison (" + what + ")" : title + " (" + what + ")")
-     << "\n";
+  gp << "set multiplot layout 4,1 title " << GpQuote(ComparisonPlotTitle(title, exp.step)) << "\n";
   gp << "set grid\nset lmargin 12\nset xrange [" << t0 << ":" << t_end << "]\n";
   const char* colors[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e",
                           "#9467bd", "#8c564b", "#e377c2", "#7f7f7f"};
@@ -423,7 +388,7 @@ PlotResult PlotComparison(const std::vector<CompareRun>& runs, const Experiment&
     res.note = "gnuplot not found on PATH: no plot made (data and script written: " + res.script + ")";
     return res;
   }
-  const int rc = Spawn({gnuplot, res.script}, log);
+  const int rc = RunLogged({gnuplot, res.script}, log);
   if (rc != 0 || !std::filesystem::exists(res.image)) {
     res.note = "gnuplot failed (exit " + std::to_string(rc) + "): " + ReadSmall(log);
     return res;

@@ -125,5 +125,19 @@ TEST(CompareReportTest, PlotWithGnuplotOrANoteWithout) {
   EXPECT_FALSE(std::filesystem::exists(without.image));
 }
 
+TEST(CompareReportTest, PlotTitleDoesNotRepeatWhatTheTitleSays) {
+  EXPECT_EQ(ComparisonPlotTitle("", 1e-3), "Step response comparison (1 mm step, same plant and noise seed)");
+  EXPECT_EQ(ComparisonPlotTitle("Lab stage, run 7", 1e-3),
+            "Lab stage, run 7 (1 mm step, same plant and noise seed)");
+  EXPECT_EQ(ComparisonPlotTitle("Lab stage (+1 mm step)", 1e-3),
+            "Lab stage (+1 mm step) (same plant and noise seed)");
+  EXPECT_EQ(ComparisonPlotTitle("Lab, -3 mm step", -3e-3), "Lab, -3 mm step (same plant and noise seed)");
+  // "11 mm step" does not say "1 mm step".
+  EXPECT_EQ(ComparisonPlotTitle("Lab (11 mm step)", 1e-3),
+            "Lab (11 mm step) (1 mm step, same plant and noise seed)");
+  EXPECT_EQ(ComparisonPlotTitle("1 mm step, same plant and noise seed", 1e-3),
+            "1 mm step, same plant and noise seed");
+}
+
 }  // namespace
 }  // namespace pneutune::tune

@@ -57,9 +57,14 @@ struct PlotResult {
   std::string note;    ///< why no plot, or which terminal was used
 };
 
+/// The plot's title: `title` (compare --title) and, in brackets, the step and "same plant and noise
+/// seed", each only if the title does not say it already; without a title "Step response comparison
+/// (...)" with both.
+std::string ComparisonPlotTitle(const std::string& title, double step_m);
+
 /// Writes <dir>/<base>_<i>.csv traces (every `stride`-th sample) and <dir>/<base>.gp, then runs
-/// gnuplot (pngcairo, else png, else svg). Without gnuplot on PATH it writes the data and script,
-/// returns made = false and a note; never throws for a missing or failing gnuplot.
+/// gnuplot (ChooseGnuplotTerminal: pngcairo, else png, else svg). Without gnuplot on PATH it writes the data
+/// and script, returns made = false and a note; never throws for a missing or failing gnuplot.
 PlotResult PlotComparison(const std::vector<CompareRun>& runs, const Experiment& exp, const std::string& dir,
                           const std::string& base, std::size_t stride = 10, const std::string& title = "");
 
