@@ -49,7 +49,7 @@ configure_file(cmake/version.h.in ${PROJECT_BINARY_DIR}/generated/pneutune/versi
 
 # One library per part, each with its own include root, so that a part's headers and sources see
 # only the parts it may use: model ← control ← sim ← io ← identify, tune ← app, and metrics
-# (below sim) on its own. README "Layout" lists what each part owns.
+# (below sim) on its own. docs/architecture.md, "Layout", lists what each part owns.
 include(cmake/PneutuneParts.cmake)
 pneutune_add_part(model)
 pneutune_add_part(control DEPENDS model Eigen3::Eigen)

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // `pneutune-identify fit`: output-error identification of friction and valve parameters from
-// logs (README.md, "File formats"). A thin layer over pneutune::Fit: flags → FitOptions, files in,
+// logs (docs/file-formats.md). A thin layer over pneutune::Fit: flags → FitOptions, files in,
 // report out.
 
 #include <glog/logging.h>

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
-// `pneutune-identify replay`: open-loop replay of a log through a plant model (log format: README.md): the
-// plant starts at rest, is driven by the log's u under the zero-order-hold convention, and its
-// simulated states are written next to the log's time and command.
+// `pneutune-identify replay`: open-loop replay of a log through a plant model (log format:
+// docs/file-formats.md): the plant starts at rest, is driven by the log's u under the zero-order-hold
+// convention, and its simulated states are written next to the log's time and command.
 
 #include <cmath>
 #include <cstdio>

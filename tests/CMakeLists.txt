@@ -46,7 +46,7 @@ foreach(_case "model;io/error" "control;sim/simulator" "metrics;sim/experiment" 
     PASS_REGULAR_EXPRESSION "pneutune/${_forbidden}\\.h['\"]?:? (No such file|file not found)")
 endforeach()
 
-# The exported C controller (README "Deploying to the DSP"): written at build time by the exporter
+# The exported C controller (docs/deployment.md, "Deploying to the DSP"): written at build time by the exporter
 # itself for the shipped gains (model copy: the Table 2 plant), each export compiled as C99 with the
 # firmware's warning flags in double and in float, with its entry points renamed (c_case.c.in) so
 # that all of them link into the tests and the benchmark. The _count variants wrap the libm calls

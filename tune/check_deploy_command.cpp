@@ -25,7 +25,7 @@
 namespace pneutune::app {
 namespace {
 
-/// Exit codes of check-deploy beyond the common ones (command_line.h, README "Exit codes").
+/// Exit codes of check-deploy beyond the common ones (command_line.h, README.md "Exit codes").
 constexpr int kExitControllerDiffers = 5;
 constexpr int kExitBehavesDifferently = 6;
 

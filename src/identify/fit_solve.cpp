@@ -75,8 +75,8 @@ ceres::Solver::Options SolverOptions(const FitOptions& opt) {
   so.minimizer_type = ceres::TRUST_REGION;
   // Dogleg rather than Levenberg–Marquardt: on the output-error problems LM's first stage crawled
   // along the σ2–T_air–K_air valley and stopped on the function tolerance far above the valley
-  // floor (README fit: 59 iterations to a cost of 1.53e6, dogleg 22 to 2.30e5), and the whole
-  // README fit took 129 iterations against dogleg's 70.
+  // floor (the fit of docs/identification.md: 59 iterations to a cost of 1.53e6, dogleg 22 to 2.30e5), and
+  // the whole fit took 129 iterations against dogleg's 70.
   so.trust_region_strategy_type = ceres::DOGLEG;
   so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
 #if !defined(CERES_NO_SUITESPARSE)

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Time per step of the exported C controller (README "Deploying to the DSP"): the files that
+// Time per step of the exported C controller (docs/deployment.md, "Deploying to the DSP"): the files that
 // `export --c-source` writes for the shipped gains with the Table 2 model copy (built by
 // tests/CMakeLists.txt), fed the inputs of one recorded C++ closed loop on the Table 2 plant (+1 mm
 // step at 1 s, 1 µm RMS LVDT noise, 30,001 samples: 1 s at rest, the step, 2 s settling), so that it

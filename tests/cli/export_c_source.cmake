@@ -7,7 +7,7 @@
 #   -std=c99 -pedantic -Wall -Wextra -Wconversion -Wdouble-promotion -Werror, link with libm only,
 #   and run: 30,000 steps of a 1 mm step on a stage that does not move give a finite u within the
 #   DAC range at every sample.
-# - The embedded facts of README "Deploying to the DSP" (gcc -O2): no writable data (.data and
+# - The embedded facts of docs/deployment.md, "Deploying to the DSP" (gcc -O2): no writable data (.data and
 #   .bss empty: no globals), the only undefined symbols are libm's and memcpy/memset, every stack
 #   frame is static and all of them together (a bound on the deepest call chain: no recursion) are
 #   at most 512 bytes; .text and the frames are printed.

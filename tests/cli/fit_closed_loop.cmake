@@ -78,7 +78,7 @@ if(NOT undetermined MATCHES "Fc|dF" AND (fs LESS 0.54 OR fs GREATER 0.66))
   message(FATAL_ERROR "Fs = ${fs}, expected within 10 % of 0.6")
 endif()
 
-# The fit section (README.md, "File formats"): free set, estimates, standard errors, fit %, files with SHA-256,
+# The fit section (docs/file-formats.md): free set, estimates, standard errors, fit %, files with SHA-256,
 # tool, date, termination.
 foreach(key free estimates standard_errors correlation logs tool date termination cost iterations)
   string(JSON t ERROR_VARIABLE jerr TYPE "${json}" fit ${key})

@@ -57,7 +57,7 @@ TEST(FitSampleRate, OneKilohertzLogWithUHeldPerSample) {
 }
 
 TEST(FitSampleRate, TenKilohertzLogDownsampledByAveragingU) {
-  // The 10 kHz logs brought to 1 kHz as the README says: u averaged over each 1 ms interval.
+  // The 10 kHz logs brought to 1 kHz as docs/identification.md says: u averaged over each 1 ms interval.
   std::vector<LogData> logs;
   for (const LogData& l : GoldenLogs(1e-4)) logs.push_back(DownsampleAveraging(l, 10));
   ASSERT_EQ(logs.front().size(), 3000u);

@@ -2,7 +2,7 @@
 #pragma once
 // Synthetic logs for identification tests: a "true" plant driven open loop by a command profile or
 // closed loop by a simple PID on the noisy measurement, with seeded Gaussian LVDT noise.
-// The logs follow the log convention (README.md, "File formats"): row k holds t_k, u_k (held on
+// The logs follow the log convention (docs/file-formats.md): row k holds t_k, u_k (held on
 // [t_k, t_k+1)) and y(t_k) + noise.
 
 #include <algorithm>

@@ -102,7 +102,7 @@ TEST_F(ParamsJson, ExtraSectionsKeptVerbatim) {
   WritePlantFile(path, PlantParams<double>{}, extra);
   const PlantFile f = ReadPlantFile(path);
   EXPECT_EQ(f.extra, extra);
-  // Written in file order, groups and keys as in README.md "File formats", extras after the parameters.
+  // Written in file order, groups and keys as in docs/file-formats.md, extras after the parameters.
   const std::string text = ReadFile(path);
   EXPECT_LT(text.find("\"stage\""), text.find("\"valve\""));
   EXPECT_LT(text.find("\"valve\""), text.find("\"friction\""));

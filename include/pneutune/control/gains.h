@@ -30,9 +30,9 @@ struct PpcSmcGains {
   double b0 = 20.0;      ///< boundary-layer width of sat(s/b0) [1/s, the unit of s]
   double h_d = 100.0;    ///< cut-off of the pseudo-differentiator h_d·s/(s + h_d) [h_d_unit]
 
-  /// Reading of the paper's printed units (README, "The b0 / h_d reading"). "m/s^2": rdd_max and
-  /// the "+1" reaching term of eq. (40) are in m/s² (SI). "mm/s^2": both are in mm/s² (a DSP
-  /// working in mm).
+  /// Reading of the paper's printed units (docs/architecture.md, "The b0 / h_d reading"). "m/s^2": rdd_max
+  /// and the "+1" reaching term of eq. (40) are in m/s² (SI). "mm/s^2": both are in mm/s² (a DSP working in
+  /// mm).
   std::string accel_unit = "m/s^2";
   /// "rad/s" or "Hz" (h_d = 100 Hz is 628 rad/s).
   std::string h_d_unit = "rad/s";

@@ -266,7 +266,7 @@ double FitPercent(const std::vector<double>& y, const std::vector<double>& y_hat
 /// The printed report (parameters, intervals, correlation, bounds, identifiability, logs).
 std::string FormatFitReport(const FitResult& r);
 
-/// The plant file's "fit" section (README.md, "File formats"). `tool` names the program and version.
+/// The plant file's "fit" section (docs/file-formats.md). `tool` names the program and version.
 nlohmann::json FitSectionJson(const FitResult& r, const std::string& tool);
 
 }  // namespace pneutune

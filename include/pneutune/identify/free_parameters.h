@@ -60,7 +60,7 @@ struct FreeParameter {
   int BoundAtReference() const;
 };
 
-/// The default free set (README.md, "Identify"): sigma0, sigma2, Fc, Fs (as ΔF), vs, T_air, K_air, u_bias.
+/// The default free set (docs/identification.md): sigma0, sigma2, Fc, Fs (as ΔF), vs, T_air, K_air, u_bias.
 std::vector<std::string> DefaultFreeKeys();
 
 /// Canonical key: "Fs" → "dF"; others unchanged. Throws InputError for a key that is not a

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 #pragma once
-// Gains files (README.md, "File formats"):
+// Gains files (docs/file-formats.md):
 // {"controller": "ppc-smc" | "pi-d" | "pdd2", "gains": {...}}, SI units.
 // Optional top-level sections kept verbatim: "reading" and "notes" (documentation of how the
 // printed values are read), "tuning" (written by the tuner), "name", "description",

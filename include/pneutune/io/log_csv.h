@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 #pragma once
-// Step logs from the DSP (README.md, "File formats"): CSV with a header row, one row per sample.
+// Step logs from the DSP (docs/file-formats.md): CSV with a header row, one row per sample.
 // Required columns t [s], u [V], y [m]; optional r [m], p [Pa]; other columns ignored. Logs in
 // other units (ms, mm, mV, ...), with ';' or tab separators and with comment lines are read with
 // a LogFormat; the values are converted to SI on reading.

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 #pragma once
-// Metrics files (README.md, "File formats"): settling_time_s, steady_state_error_m, mae_m,
+// Metrics files (docs/file-formats.md): settling_time_s, steady_state_error_m, mae_m,
 // itae_m_s2, max_abs_u_V, envelope_violated, plus settled, settling_band, settling_band_m, steady_window_s,
 // steady_peak_to_peak_m, itae_sample_sum_mm_s (the paper's per-sample convention), max_abs_e_m,
 // overshoot_m, time_in_saturation_s, chattering_V, envelope_defined, envelope_min_margin_m,

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 #pragma once
-// Plant parameter files (README.md, "File formats"): {"stage": {...}, "valve": {...},
+// Plant parameter files (docs/file-formats.md): {"stage": {...}, "valve": {...},
 // "friction": {...}} in SI units, keys named after eq. (13) and Table 2; a fitted file adds a "fit"
 // section (kept verbatim).
 

@@ -6,7 +6,7 @@
 //
 // Sample k (t_k = k·dt): y_meas,k = Q(y(t_k) + n_k); the controller computes u_k from
 // y_meas,0 … y_meas,k; the plant advances over [t_k, t_{k+1}) with u_k (+ valve noise). Row k
-// of a trace therefore follows the log convention (README.md, "File formats").
+// of a trace therefore follows the log convention (docs/file-formats.md).
 
 #include <cstddef>
 #include <string>

@@ -96,7 +96,7 @@ class Simulator {
            std::isfinite(hh) && std::abs(v) <= options_.v_limit && std::abs(y) <= options_.y_limit;
   }
 
-  /// Open-loop replay under the log's sample convention (README.md, "File formats"): the state reported at
+  /// Open-loop replay under the log's sample convention (docs/file-formats.md): the state reported at
   /// sample k depends on u_0 … u_{k−1}; u_k acts on [t_k, t_{k+1}); the last u is unused.
   /// `observe(k, state)` is called for every k = 0 … n−1. Stops at the first bad state, or at
   /// bad input: t not strictly increasing (sample = the later stamp), a non-finite u (sample =
