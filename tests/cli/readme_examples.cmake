@@ -76,3 +76,37 @@ foreach(page IN LISTS pages)
   math(EXPR total "${total} + ${n}")
 endforeach()
 message(STATUS "${total} examples ran (README.md and docs/*.md)")
+
+# A handful of figures the pages state, checked against what the examples above wrote: the page must
+# still say `stated` (line breaks read as spaces), and `file` (in the scratch folder) must match `regex`. A figure that changes
+# fails here until the page is brought up to date.
+set(figures 0)
+function(check_figure page stated file regex)
+  file(READ ${SRC}/${page} text)
+  string(REGEX REPLACE "[ \n]+" " " text "${text}")  # a line break in the page reads as a space
+  string(FIND "${text}" "${stated}" at)
+  if(at EQUAL -1)
+    message(FATAL_ERROR "${page} no longer says \"${stated}\": update the check in readme_examples.cmake")
+  endif()
+  file(READ ${WORK}/${file} got)
+  if(NOT got MATCHES "${regex}")
+    message(FATAL_ERROR "${page} says \"${stated}\", but ${file} does not match \"${regex}\":\n${got}")
+  endif()
+  math(EXPR n "${figures} + 1")
+  set(figures ${n} PARENT_SCOPE)
+endfunction()
+check_figure(README.md "`fit: ok: fitted 8 parameters to 4 log(s); worst fit 99.74 %`" fit.txt
+             "^fit: ok: fitted 8 parameters to 4 log\\(s\\); worst fit 99\\.74 %")
+check_figure(README.md "`\"settling_time_s\": 0.2398`" metrics.json "\"settling_time_s\": 0\\.2398,")
+set(idp docs/identification.md)
+check_figure(${idp} "| sigma0 [N/m] | 15000 | 19998 | 13 |" fit.txt "sigma0 +15000 +19998\\.[0-4][0-9]* +13\\.[0-4]")
+check_figure(${idp} "| sigma2 [N·s/m] | 174 | 230.05 | 0.08 |" fit.txt "sigma2 +174 +230\\.04[5-9][0-9]* +0\\.08[0-4]")
+check_figure(${idp} "| T_air [s] | 0.080 | 0.060010 | 0.00002 |" fit.txt
+             "T_air +0\\.08 +0\\.0600(09[5-9]|10[0-4])[0-9]* +(1\\.[5-9]|2\\.[0-4])[0-9]*e-05")
+check_figure(${idp} "| K_air [Pa/V] | 42000 | 52009 | 18 |" fit.txt "K_air +42000 +52009\\.[0-4][0-9]* +18\\.[0-4]")
+check_figure(${idp} "Fit % 99.74–99.96 on every log" fit.txt "worst fit 99\\.74 %.*lab-step-m5mm\\.csv +30001 +99\\.96")
+check_figure(${idp} "residual σ = 1.00 µm (the LVDT noise), 70 Ceres iterations" fit.txt
+             "residual sigma 1e-06 m, 70 iterations")
+check_figure(docs/architecture.md "a +1 mm step on Table 2 settles in 0.24 s (±2 % band), steady-state error 0.06 µm, |u| ≤ 1.9 V"
+             metrics.json "\"max_abs_u_V\": 1\\.8[5-9].*\"settling_time_s\": 0\\.2(3[5-9]|4[0-4]).*\"steady_state_error_m\": (5\\.[5-9]|6\\.[0-4])[0-9]*e-08")
+message(STATUS "${figures} figures of the pages match what the examples wrote")
