@@ -78,7 +78,7 @@ if(NOT undetermined MATCHES "Fc|dF" AND (fs LESS 0.54 OR fs GREATER 0.66))
   message(FATAL_ERROR "Fs = ${fs}, expected within 10 % of 0.6")
 endif()
 
-# The fit section (README.md, "File formats"): free set, estimates, standard errors, fit %, files with SHA-256,
+# The fit section (docs/file-formats.md): free set, estimates, standard errors, fit %, files with SHA-256,
 # tool, date, termination.
 foreach(key free estimates standard_errors correlation logs tool date termination cost iterations)
   string(JSON t ERROR_VARIABLE jerr TYPE "${json}" fit ${key})
@@ -126,9 +126,12 @@ foreach(k 1 2 3 4)
   if(NOT EXISTS "${WORK}/plots/log${k}-fit.csv")
     message(FATAL_ERROR "plot data ${WORK}/plots/log${k}-fit.csv missing")
   endif()
-  if(GNUPLOT AND NOT EXISTS "${WORK}/plots/log${k}-fit.svg")
-    message(FATAL_ERROR "gnuplot is installed but ${WORK}/plots/log${k}-fit.svg is missing")
-  endif()
+  # The images: PNG through the terminal compare uses (pngcairo or png), and an SVG beside it.
+  foreach(ext png svg)
+    if(GNUPLOT AND NOT EXISTS "${WORK}/plots/log${k}-fit.${ext}")
+      message(FATAL_ERROR "gnuplot is installed but ${WORK}/plots/log${k}-fit.${ext} is missing")
+    endif()
+  endforeach()
 endforeach()
 if(NOT GNUPLOT AND NOT out MATCHES "gnuplot is not installed")
   message(FATAL_ERROR "no gnuplot and no note about it in the report")
