@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Regenerates the shipped synthetic lab-stage logs (data/logs/*.csv) with pneutune's own
 # closed-loop simulator: the "lab stage" (data/plants/lab-stage-true.json) driven by the working
 # default PPC-SMC gains whose model copy is the paper's Table 2 plant — what a lab would log
