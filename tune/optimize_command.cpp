@@ -47,6 +47,8 @@ struct OptimizeArgs {
   bool no_normalize = false;
   double max_saturation = 0.1, max_chattering = 1000.0;
   bool no_envelope_constraint = false;
+  std::string early_stop = "off";
+  double early_stop_margin = 0.5;
   std::string require;
   std::string budget = "default";
   std::optional<std::size_t> global_evals, local_evals, population;
@@ -148,6 +150,11 @@ tune::TuneOptions BuildOptions(const OptimizeArgs& a, const ControllerSpec& star
   o.objective.max_saturation_s = a.max_saturation;
   o.objective.max_chattering_V_per_s = a.max_chattering;
   o.objective.envelope_constraint = !a.no_envelope_constraint;
+  if (a.early_stop != "on" && a.early_stop != "off") {
+    throw InputError("--early-stop: expected on or off, got '" + a.early_stop + "'");
+  }
+  o.objective.early_stop = a.early_stop == "on";
+  o.objective.early_stop_margin = a.early_stop_margin;
   if (!a.require.empty()) o.objective.requirements = tune::ParseRequirements(a.require);
   o.experiment = BuildExperiment(a);
 
@@ -201,6 +208,16 @@ void PrintSummary(const tune::TuneResult& r, const tune::TuneOptions& o) {
               std::string(r.best.name()).c_str(), r.scenarios.scenarios.size(), opt.evaluations,
               opt.elapsed_s, opt.elapsed_s > 0 ? static_cast<double>(opt.evaluations) / opt.elapsed_s : 0.0,
               r.threads, opt.interrupted ? " — INTERRUPTED, best so far" : "");
+  if (o.objective.early_stop) {
+    std::printf(
+        "  early stop (margin %.3g): %zu of %zu evaluations stopped (%.1f %%), %.1f %% of the samples "
+        "saved\n",
+        o.objective.early_stop_margin, opt.early_stops, opt.evaluations,
+        opt.evaluations > 0
+            ? 100.0 * static_cast<double>(opt.early_stops) / static_cast<double>(opt.evaluations)
+            : 0.0,
+        100.0 * opt.work_saved_fraction);
+  }
   for (const auto& s : opt.stages) {
     std::printf("  stage %-6s %-12s %6zu evaluations  %s\n", s.name.c_str(), s.algorithm.c_str(),
                 s.evaluations, s.status.c_str());
@@ -478,6 +495,14 @@ void AddOptimizeCommand(CLI::App& app) {
       ->type_name("V/s")
       ->check(NonNegativeFinite());
   cmd->add_flag("--no-envelope-constraint", a->no_envelope_constraint, "Do not constrain the PPC envelope");
+  cmd->add_option("--early-stop", a->early_stop,
+                  "Stop a candidate's runs once its ITAE so far exceeds the best feasible cost by the margin "
+                  "(or, ppc-smc, it left its envelope): on or off (default off; results stay bit-identical "
+                  "for any --threads and MPI ranks either way)")
+      ->type_name("on|off");
+  cmd->add_option("--early-stop-margin", a->early_stop_margin,
+                  "Stop when a scenario's cost so far > best·(1 + MARGIN) (default 0.5)")
+      ->type_name("F");
   cmd->add_option("--require", a->require,
                   "Step-response requirements, each a constraint on every scenario, e.g. "
                   "settle=0.2,band=20um,overshoot=5% (settle [s|ms] into the band; band [m|mm|um|nm] also "

@@ -19,7 +19,8 @@ std::string Num(double x) { return std::to_string(x); }
 // The loop, once per controller type (Ctrl: Rest(y0), Step(state, t, r, ṙ, r̈, y_meas)).
 template <typename Ctrl>
 ClosedLoopResult RunLoop(const Ctrl& ctrl, const Plant<double>& plant, const Experiment& exp,
-                         bool has_envelope, TraceSink* trace, const SimOptions& sim_options) {
+                         bool has_envelope, TraceSink* trace, const SimOptions& sim_options,
+                         const EarlyStop& stop) {
   ClosedLoopResult res;
   const Simulator<double> sim(plant, sim_options);
   const Reference ref(exp);
@@ -45,6 +46,8 @@ ClosedLoopResult RunLoop(const Ctrl& ctrl, const Plant<double>& plant, const Exp
   std::size_t cursor = 0;
   double u_last = 0.0;
   std::size_t k = 0;  // next sample to score
+  // The next sample at which the early stop looks; n (never reached) when it is off.
+  std::size_t next_check = stop.active() ? stop.check_every : n;
   for (; k < n; ++k) {
     const double t = static_cast<double>(k) * exp.dt;
     const ReferenceValue rv = ref.At(t, cursor);
@@ -72,6 +75,15 @@ ClosedLoopResult RunLoop(const Ctrl& ctrl, const Plant<double>& plant, const Exp
       break;
     }
     u_last = out.u;
+    if (k == next_check) {
+      next_check += stop.check_every;
+      if (acc.itae_so_far() > stop.itae_limit_m_s2 ||
+          (stop.on_envelope_violation && acc.envelope_violated_so_far())) {
+        res.stopped_early = true;
+        ++k;
+        break;
+      }
+    }
     if (k + 1 == n) continue;
     double u_applied = out.u;
     if (exp.valve_noise_rms > 0.0) u_applied += exp.valve_noise_rms * gauss.Next();
@@ -98,6 +110,9 @@ ClosedLoopResult RunLoop(const Ctrl& ctrl, const Plant<double>& plant, const Exp
     }
   }
   res.metrics = acc.Finish();
+  res.metrics.stopped_early = res.stopped_early;
+  res.metrics.samples_simulated = res.samples;
+  res.metrics.samples_planned = n;
   return res;
 }
 
@@ -133,7 +148,7 @@ ClosedLoopResult Invalid(const std::string& why, const Experiment& exp, bool has
 
 ClosedLoopResult RunClosedLoop(const PlantParams<double>& plant_params, const PlantParams<double>& model,
                                const ControllerSpec& spec, const Experiment& exp, TraceSink* trace,
-                               const SimOptions& sim) {
+                               const SimOptions& sim, const EarlyStop& stop) {
   const bool has_envelope = spec.kind() == ControllerKind::kPpcSmc;
   if (const ExperimentProblem xp = CheckExperiment(exp); !xp.ok()) {
     return Invalid("invalid experiment: " + xp.key + ": expected " + xp.expected + ", got " + Num(xp.got),
@@ -148,13 +163,13 @@ ClosedLoopResult RunClosedLoop(const PlantParams<double>& plant_params, const Pl
   switch (spec.kind()) {
     case ControllerKind::kPpcSmc:
       return RunLoop(PpcSmc<double>(std::get<PpcSmcGains>(spec.gains), model, exp.dt, exp.step_time), plant,
-                     exp, true, trace, sim);
+                     exp, true, trace, sim, stop);
     case ControllerKind::kPiD:
       return RunLoop(PiD<double>(std::get<PiDGains>(spec.gains), model, exp.dt), plant, exp, false, trace,
-                     sim);
+                     sim, stop);
     case ControllerKind::kPdD2:
       return RunLoop(PdD2<double>(std::get<PdD2Gains>(spec.gains), model, exp.dt), plant, exp, false, trace,
-                     sim);
+                     sim, stop);
   }
   return Invalid("unknown controller", exp, has_envelope);
 }

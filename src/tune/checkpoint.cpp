@@ -57,7 +57,11 @@ std::string Diff(const nlohmann::json& a, const nlohmann::json& b, const std::st
 }
 
 nlohmann::json EvaluationJson(const JournalEntry& e) {
-  return nlohmann::json::array({e.x, e.eval.cost, e.eval.constraints, e.eval.tie_keys});
+  nlohmann::json j = nlohmann::json::array({e.x, e.eval.cost, e.eval.constraints, e.eval.tie_keys});
+  // An early-stopped evaluation carries its work fraction as a fifth element, so a resumed run
+  // knows it was a bound (never the best) and counts it; a full one stays in the 4-element form.
+  if (e.eval.stopped) j.push_back(e.eval.work);
+  return j;
 }
 
 std::vector<double> Numbers(const nlohmann::json& v, const std::string& where, JsonObjectReader& r) {
@@ -163,8 +167,9 @@ Checkpoint ReadCheckpoint(const std::string& path) {
   for (std::size_t i = 0; i < journal.size(); ++i) {
     const std::string where = "journal[" + std::to_string(i) + "]";
     const nlohmann::json& e = journal[i];
-    if (!e.is_array() || e.size() != 4 || !e[1].is_number()) {
-      r.Fail(where, "[x, cost, constraints, tie keys]", Cut(e));
+    if (!e.is_array() || (e.size() != 4 && e.size() != 5) || !e[1].is_number() ||
+        (e.size() == 5 && !e[4].is_number())) {
+      r.Fail(where, "[x, cost, constraints, tie keys] or, stopped early, [..., work fraction]", Cut(e));
     }
     JournalEntry entry;
     entry.x = Numbers(e[0], where + "[0]", r);
@@ -175,6 +180,10 @@ Checkpoint ReadCheckpoint(const std::string& path) {
     entry.eval.cost = e[1].get<double>();
     entry.eval.constraints = Numbers(e[2], where + "[2]", r);
     entry.eval.tie_keys = Numbers(e[3], where + "[3]", r);
+    if (e.size() == 5) {
+      entry.eval.stopped = true;
+      entry.eval.work = e[4].get<double>();
+    }
     c.state.journal.push_back(std::move(entry));
   }
   if (c.state.journal.size() != c.state.evaluations) {

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <limits>
 
 #include "pneutune/io/error.h"
 #include "pneutune/io/json_fields.h"
@@ -24,6 +25,10 @@ void ObjectiveOptions::Validate() const {
   if (!std::isfinite(max_saturation_s) || !std::isfinite(max_chattering_V_per_s)) {
     throw InputError("objective: constraint limits must be finite");
   }
+  if (!(early_stop_margin > 0.0) || !std::isfinite(early_stop_margin)) {
+    throw InputError("objective: early-stop margin: expected a finite number > 0, got " +
+                     FormatDouble(early_stop_margin));
+  }
 }
 
 std::vector<std::string> ConstraintNames(const ObjectiveOptions& options) {
@@ -34,11 +39,11 @@ std::vector<std::string> ConstraintNames(const ObjectiveOptions& options) {
 
 ScenarioRunner ClosedLoopRunner(const ScenarioSet& set, const PlantParams<double>& model,
                                 const Experiment& base) {
-  return [&set, model, base](const ControllerSpec& spec, const Scenario& s) {
+  return [&set, model, base](const ControllerSpec& spec, const Scenario& s, const EarlyStop& stop) {
     Experiment exp = base;
     exp.step = s.step;
     exp.seed = s.noise_seed;
-    return RunClosedLoop(set.plants[s.plant], model, spec, exp).metrics;
+    return RunClosedLoop(set.plants[s.plant], model, spec, exp, nullptr, {}, stop).metrics;
   };
 }
 
@@ -60,22 +65,49 @@ ControllerSpec ClosedLoopObjective::SpecAt(const std::vector<double>& u) const {
   return WithGains(base_, space_.Decode(u));
 }
 
-ClosedLoopObjective::Detail ClosedLoopObjective::EvaluateSpec(const ControllerSpec& spec,
-                                                              bool stoppable) const {
+namespace {
+double ScaleOf(const ObjectiveOptions& o, const Scenario& s) {
+  return o.normalize_by_step ? kRefStep / std::abs(s.step) : 1.0;
+}
+// T = I·(1 + margin), or +inf when nothing may stop.
+double StopThreshold(const ObjectiveOptions& o, double incumbent) {
+  if (!o.early_stop || !std::isfinite(incumbent) || !(incumbent >= 0.0)) {
+    return std::numeric_limits<double>::infinity();
+  }
+  return incumbent * (1.0 + o.early_stop_margin);
+}
+}  // namespace
+
+std::vector<EarlyStop> ClosedLoopObjective::StopsFor(const ControllerSpec& spec, double incumbent) const {
+  std::vector<EarlyStop> stops(set_.scenarios.size());
+  const double t = StopThreshold(options_, incumbent);
+  if (!std::isfinite(t)) return stops;
+  const bool envelope = options_.envelope_constraint && spec.kind() == ControllerKind::kPpcSmc;
+  for (std::size_t i = 0; i < stops.size(); ++i) {
+    // c_s = ITAE_s·scale_s > T ⇔ ITAE_s > T/scale_s: the limit in the run's own unit.
+    stops[i].itae_limit_m_s2 = t / ScaleOf(options_, set_.scenarios[i]);
+    stops[i].on_envelope_violation = envelope;
+  }
+  return stops;
+}
+
+ClosedLoopObjective::Detail ClosedLoopObjective::EvaluateSpec(const ControllerSpec& spec, bool stoppable,
+                                                              double incumbent) const {
   Detail d;
   d.spec = spec;
   const std::size_t n = set_.scenarios.size();
   d.metrics.resize(n);
+  const std::vector<EarlyStop> stops = StopsFor(spec, incumbent);
   std::atomic<bool> stopped{false};
   auto run = [&](std::size_t i) {
     if (stoppable && StopRequested()) {
       stopped.store(true, std::memory_order_relaxed);
       return;
     }
-    d.metrics[i] = runner_(d.spec, set_.scenarios[i]);
+    d.metrics[i] = runner_(d.spec, set_.scenarios[i], stops[i]);
   };
   if (dispatch_) {
-    d.metrics = dispatch_(d.spec);
+    d.metrics = dispatch_(d.spec, stops);
     if (d.metrics.size() != n) {
       throw InputError("objective: scenario dispatch returned " + std::to_string(d.metrics.size()) +
                        " results, expected " + std::to_string(n));
@@ -95,7 +127,7 @@ ClosedLoopObjective::Detail ClosedLoopObjective::EvaluateSpec(const ControllerSp
   d.costs.resize(n);
   for (std::size_t i = 0; i < n; ++i) {  // fixed order: bit-identical for any thread count
     const Metrics& m = d.metrics[i];
-    const double scale = options_.normalize_by_step ? kRefStep / std::abs(set_.scenarios[i].step) : 1.0;
+    const double scale = ScaleOf(options_, set_.scenarios[i]);
     const bool bad = m.diverged || !std::isfinite(m.itae_m_s2) || !std::isfinite(m.time_in_saturation_s) ||
                      !std::isfinite(m.chattering_V) || !std::isfinite(m.envelope_min_margin_m);
     double c = bad ? fail : m.itae_m_s2 * scale;
@@ -121,6 +153,18 @@ ClosedLoopObjective::Detail ClosedLoopObjective::EvaluateSpec(const ControllerSp
   const double sat_fail = duration_;
   d.eval.tie_keys = {(chat_sum + chat_fail * env_count_bad) / static_cast<double>(n),
                      (sat_sum + sat_fail * env_count_bad) / static_cast<double>(n)};
+  // Early stop: a stopped run's cost is a lower bound; the evaluation scores at least T, so that
+  // it ranks behind the incumbent even when only the envelope stopped it (see the header).
+  std::size_t run_samples = 0, planned_samples = 0;
+  for (const Metrics& m : d.metrics) {
+    d.eval.stopped = d.eval.stopped || m.stopped_early;
+    // Only what the early stop saved: a diverged run's short simulation is not its doing.
+    run_samples += m.stopped_early ? m.samples_simulated : m.samples_planned;
+    planned_samples += m.samples_planned;
+  }
+  if (d.eval.stopped) cost = std::max(cost, StopThreshold(options_, incumbent));
+  d.eval.work =
+      planned_samples > 0 ? static_cast<double>(run_samples) / static_cast<double>(planned_samples) : 1.0;
   d.eval.cost = cost;
   d.eval.constraints.assign(num_constraints(), -1.0);
   if (options_.envelope_constraint && (ppc || env_count > 0)) {

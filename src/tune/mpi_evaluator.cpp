@@ -62,14 +62,18 @@ MpiScenarioDispatch::MpiScenarioDispatch(MpiWorld world, const ControllerSpec& b
   local_ = ScenariosOf(set_.scenarios.size(), world_.rank, world_.size);
   max_per_rank_ = MaxPerRank(set_.scenarios.size(), world_.size);
   num_gains_ = NumericGains(base_).size();
-  gains_.assign(1 + num_gains_, 0.0);
+  gains_.assign(1 + num_gains_ + 2 * set_.scenarios.size(), 0.0);
+  stops_.assign(set_.scenarios.size(), EarlyStop{});
   records_.assign(max_per_rank_, Metrics{});
 }
 
-void MpiScenarioDispatch::RunLocal(const ControllerSpec& spec) {
+void MpiScenarioDispatch::RunLocal(const ControllerSpec& spec, const std::vector<EarlyStop>& stops) {
   const auto t0 = Clock::now();
   const double c0 = ThreadCpuSeconds();
-  auto run = [&](std::size_t j) { records_[j] = runner_(spec, set_.scenarios[local_[j]]); };
+  auto run = [&](std::size_t j) {
+    const std::size_t i = local_[j];
+    records_[j] = runner_(spec, set_.scenarios[i], i < stops.size() ? stops[i] : EarlyStop{});
+  };
   if (pool_) {
     pool_->ParallelFor(local_.size(), run);
   } else {
@@ -89,7 +93,12 @@ bool MpiScenarioDispatch::Round(std::vector<Metrics>* all) {
   GainMap gains = NumericGains(base_);
   std::size_t k = 1;
   for (auto& kv : gains) kv.second = gains_[k++];
-  RunLocal(WithGains(base_, gains));
+  for (EarlyStop& st : stops_) {
+    st = EarlyStop{};
+    st.itae_limit_m_s2 = gains_[k++];
+    st.on_envelope_violation = gains_[k++] != 0.0;
+  }
+  RunLocal(WithGains(base_, gains), stops_);
 
   // Send buffer: this rank's records, then its stop signal (0 = none).
   const std::size_t record_bytes = max_per_rank_ * sizeof(Metrics);
@@ -125,15 +134,20 @@ bool MpiScenarioDispatch::Round(std::vector<Metrics>* all) {
 #endif
 }
 
-std::vector<Metrics> MpiScenarioDispatch::Run(const ControllerSpec& spec) {
+std::vector<Metrics> MpiScenarioDispatch::Run(const ControllerSpec& spec,
+                                              const std::vector<EarlyStop>& stops) {
   if (!world_.root()) throw InputError("MPI: only rank 0 drives the evaluations");
   const GainMap gains = NumericGains(spec);
   if (gains.size() != num_gains_) {
     throw InputError("MPI: candidate has " + std::to_string(gains.size()) + " gains, expected " +
                      std::to_string(num_gains_));
   }
+  if (!stops.empty() && stops.size() != set_.scenarios.size()) {
+    throw InputError("MPI: " + std::to_string(stops.size()) + " early stops for " +
+                     std::to_string(set_.scenarios.size()) + " scenarios");
+  }
   if (!world_.parallel()) {
-    RunLocal(spec);
+    RunLocal(spec, stops);
     ++stats_.rounds;
     std::vector<Metrics> all(set_.scenarios.size());
     for (std::size_t j = 0; j < local_.size(); ++j) all[local_[j]] = records_[j];
@@ -142,6 +156,12 @@ std::vector<Metrics> MpiScenarioDispatch::Run(const ControllerSpec& spec) {
   gains_[0] = kCommandEvaluate;
   std::size_t k = 1;
   for (const auto& kv : gains) gains_[k++] = kv.second;
+  // The stops travel as doubles: the limit bit for bit (+inf when inactive), the flag as 0/1.
+  for (std::size_t i = 0; i < set_.scenarios.size(); ++i) {
+    const EarlyStop st = i < stops.size() ? stops[i] : EarlyStop{};
+    gains_[k++] = st.itae_limit_m_s2;
+    gains_[k++] = st.on_envelope_violation ? 1.0 : 0.0;
+  }
   std::vector<Metrics> all;
   Round(&all);
   return all;
@@ -151,7 +171,7 @@ void MpiScenarioDispatch::Finish() {
   if (!world_.root() || finished_) return;
   finished_ = true;
   if (!world_.parallel()) return;
-  gains_.assign(1 + num_gains_, 0.0);
+  gains_.assign(gains_.size(), 0.0);
   gains_[0] = kCommandFinish;
   Round(nullptr);
 }

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
+#include <limits>
 #include <mutex>
 #include <sstream>
 
@@ -115,6 +116,10 @@ class OptimizationRun {
   // Answers the first evaluations from a checkpoint's journal (see OptimizeOptions::resume).
   void Resume(const CheckpointState& s) { replay_ = &s.journal; }
   std::size_t replayed() const { return replay_pos_; }
+  std::size_t early_stops() const { return early_stops_; }
+  double work_saved_fraction() const {
+    return evaluations_ > 0 ? 1.0 - work_sum_ / static_cast<double>(evaluations_) : 0.0;
+  }
 
   bool has_best() const { return best_valid_; }
   const std::vector<double>& best_x() const { return best_x_; }
@@ -192,7 +197,11 @@ class OptimizationRun {
       ++replay_pos_;
     } else {
       try {
-        last_ = problem_.objective(last_x_);
+        // The incumbent: the best feasible cost before this evaluation (as the search saw it).
+        const double incumbent =
+            best_valid_ && best_feasible_ ? best_.cost : std::numeric_limits<double>::infinity();
+        last_ = problem_.bounded_objective ? problem_.bounded_objective(last_x_, incumbent)
+                                           : problem_.objective(last_x_);
       } catch (const EvaluationStopped&) {
         have_last_ = false;  // last_x_ no longer matches last_
         interrupted_ = true;
@@ -216,11 +225,17 @@ class OptimizationRun {
 
     const bool feasible = Feasible(last_);
     const double pen = Penalized(last_);
-    if (feasible) visited_.push_back({last_x_, last_});
+    if (last_.stopped) ++early_stops_;
+    work_sum_ += last_.work;
+    // A stopped evaluation is only a bound: never a tie or near-optimal candidate, never the best
+    // (its cost exceeds the incumbent anyway; this makes "the best is fully evaluated" explicit).
+    if (feasible && !last_.stopped) visited_.push_back({last_x_, last_});
     // Feasible points beat infeasible ones; among equals the lower (penalized) cost wins.
     const bool better =
-        !best_valid_ || (feasible && !best_feasible_) ||
-        (feasible == best_feasible_ && (feasible ? last_.cost < best_.cost : pen < best_penalized_));
+        !best_valid_ ||
+        (!last_.stopped &&
+         ((feasible && !best_feasible_) ||
+          (feasible == best_feasible_ && (feasible ? last_.cost < best_.cost : pen < best_penalized_))));
     if (better) {
       best_valid_ = true;
       best_x_ = last_x_;
@@ -262,6 +277,8 @@ class OptimizationRun {
   std::vector<JournalEntry> journal_;  // every evaluation so far, for checkpoints
   std::exception_ptr error_;
   std::vector<Visited> visited_;  // feasible evaluations, in order
+  std::size_t early_stops_ = 0;
+  double work_sum_ = 0.0;
 };
 
 // a < b lexicographically on the tie keys (a missing key counts as 0).
@@ -403,7 +420,7 @@ void Problem::Validate() const {
                        " outside [" + std::to_string(lower[i]) + ", " + std::to_string(upper[i]) + "]");
     }
   }
-  if (!objective) throw InputError("tuning problem: no objective");
+  if (!objective && !bounded_objective) throw InputError("tuning problem: no objective");
 }
 
 void OptimizeOptions::Validate(std::size_t dimension) const {
@@ -524,6 +541,8 @@ OptimizeResult Optimize(const Problem& problem, const OptimizeOptions& options) 
   result.feasible = runner.best_feasible();
   result.evaluations = runner.evaluations();
   result.replayed = runner.replayed();
+  result.early_stops = runner.early_stops();
+  result.work_saved_fraction = runner.work_saved_fraction();
   result.elapsed_s = runner.Elapsed();
   ResolveFlatOptimum(runner, options, result);
   if (options.checkpoint) options.checkpoint(runner.State(result.interrupted ? runner.stage() : "done"));

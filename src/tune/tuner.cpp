@@ -50,7 +50,10 @@ nlohmann::json ObjectiveJson(const ObjectiveOptions& o) {
                       {"max_saturation_s", o.max_saturation_s},
                       {"max_chattering_V_per_s", o.max_chattering_V_per_s},
                       {"envelope_constraint", o.envelope_constraint},
-                      {"failure_cost_m_s2", o.failure_cost}};
+                      {"failure_cost_m_s2", o.failure_cost},
+                      {"early_stop", o.early_stop}};
+  // Part of the problem (the checkpoint compares it): a stopped evaluation's value differs.
+  if (o.early_stop) j["early_stop_margin"] = o.early_stop_margin;
   if (o.requirements.any()) j["requirements"] = o.requirements.ToText();
   return j;
 }
@@ -305,7 +308,9 @@ TuneResult Tune(const PlantParams<double>& plant, const PlantParams<double>& mod
                                 options.experiment.duration, &pool);
   MpiScenarioDispatch dispatch(world, options.base, r.scenarios, runner, &pool);
   if (world.parallel()) {
-    objective.SetDispatch([&dispatch](const ControllerSpec& spec) { return dispatch.Run(spec); });
+    objective.SetDispatch([&dispatch](const ControllerSpec& spec, const std::vector<EarlyStop>& stops) {
+      return dispatch.Run(spec, stops);
+    });
   }
   if (!world.root()) {  // a worker: run rank 0's candidates until it is done
     dispatch.Serve();
@@ -320,6 +325,11 @@ TuneResult Tune(const PlantParams<double>& plant, const PlantParams<double>& mod
   problem.x0 = r.space.Encode(NumericGains(options.base));
   problem.num_constraints = objective.num_constraints();
   problem.objective = [&objective](const std::vector<double>& u) { return objective(u); };
+  if (options.objective.early_stop) {
+    problem.bounded_objective = [&objective](const std::vector<double>& u, double incumbent) {
+      return objective.Bounded(u, incumbent);
+    };
+  }
 
   OptimizeOptions opt = options.optimizer;
   opt.penalty_weight = objective.penalty_weight();
@@ -438,6 +448,12 @@ nlohmann::json TuningSection(const TuneResult& r, const TuneOptions& options, co
                       {"best_cost", s.best_cost}});
   }
   t["stages"] = stages;
+  t["early_stops"] = {
+      {"evaluations", r.optimization.early_stops},
+      {"share", r.optimization.evaluations > 0 ? static_cast<double>(r.optimization.early_stops) /
+                                                     static_cast<double>(r.optimization.evaluations)
+                                               : 0.0},
+      {"samples_saved_fraction", r.optimization.work_saved_fraction}};
   t["interrupted"] = r.optimization.interrupted;
   t["resumed"] = r.optimization.resumed;
   if (r.optimization.resumed) {

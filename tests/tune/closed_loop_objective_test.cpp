@@ -41,8 +41,9 @@ TEST(ClosedLoopObjectiveTest, NormalizedSumAndMax) {
   Fixture f;
   ObjectiveOptions o;
   const ClosedLoopObjective sum(
-      f.space, f.spec, f.set, [](const ControllerSpec&, const Scenario& s) { return LinearMetrics(s); }, o,
-      3.0, nullptr);
+      f.space, f.spec, f.set,
+      [](const ControllerSpec&, const Scenario& s, const EarlyStop&) { return LinearMetrics(s); }, o, 3.0,
+      nullptr);
   const auto d = sum.EvaluateSpec(f.spec);
   // Normalized to 1 mm every scenario scores 2e-6; four of them.
   EXPECT_DOUBLE_EQ(d.eval.cost, 8e-6);
@@ -50,8 +51,9 @@ TEST(ClosedLoopObjectiveTest, NormalizedSumAndMax) {
   o.aggregate = Aggregate::kMax;
   o.normalize_by_step = false;
   const ClosedLoopObjective max(
-      f.space, f.spec, f.set, [](const ControllerSpec&, const Scenario& s) { return LinearMetrics(s); }, o,
-      3.0, nullptr);
+      f.space, f.spec, f.set,
+      [](const ControllerSpec&, const Scenario& s, const EarlyStop&) { return LinearMetrics(s); }, o, 3.0,
+      nullptr);
   EXPECT_DOUBLE_EQ(max.EvaluateSpec(f.spec).eval.cost, 6e-6);  // the 3 mm step, unnormalized
 }
 
@@ -62,7 +64,7 @@ TEST(ClosedLoopObjectiveTest, StopRequestedMidEvaluationAbandonsIt) {
   Fixture f;
   ASSERT_EQ(f.set.scenarios.size(), 4u);
   int runs = 0;
-  auto runner = [&runs](const ControllerSpec&, const Scenario& s) {
+  auto runner = [&runs](const ControllerSpec&, const Scenario& s, const EarlyStop&) {
     if (++runs == 2) RequestStop();
     return LinearMetrics(s);
   };
@@ -83,8 +85,9 @@ TEST(ClosedLoopObjectiveTest, ConstraintValues) {
   o.max_saturation_s = 0.1;
   o.max_chattering_V_per_s = 1000;
   const ClosedLoopObjective obj(
-      f.space, f.spec, f.set, [](const ControllerSpec&, const Scenario& s) { return LinearMetrics(s); }, o,
-      3.0, nullptr);
+      f.space, f.spec, f.set,
+      [](const ControllerSpec&, const Scenario& s, const EarlyStop&) { return LinearMetrics(s); }, o, 3.0,
+      nullptr);
   const auto e = obj.EvaluateSpec(f.spec).eval;
   ASSERT_EQ(e.constraints.size(), 3u);
   EXPECT_EQ(e.constraints[0], -1.0);         // envelope held everywhere
@@ -94,7 +97,7 @@ TEST(ClosedLoopObjectiveTest, ConstraintValues) {
 
 TEST(ClosedLoopObjectiveTest, EnvelopeViolationIsGradedByDepth) {
   Fixture f;
-  auto runner = [](const ControllerSpec&, const Scenario& s) {
+  auto runner = [](const ControllerSpec&, const Scenario& s, const EarlyStop&) {
     Metrics m = LinearMetrics(s);
     if (s.step > 2e-3) {  // the +3 mm step overshoots through the envelope by 0.5 mm
       m.envelope_violated = true;
@@ -109,7 +112,7 @@ TEST(ClosedLoopObjectiveTest, EnvelopeViolationIsGradedByDepth) {
 
 TEST(ClosedLoopObjectiveTest, DivergedAndNaNRunsGetFinitePenalties) {
   Fixture f;
-  auto runner = [](const ControllerSpec&, const Scenario& s) {
+  auto runner = [](const ControllerSpec&, const Scenario& s, const EarlyStop&) {
     Metrics m = LinearMetrics(s);
     if (s.step == 1e-3) m.diverged = true;
     if (s.step == -1e-3) m.itae_m_s2 = std::numeric_limits<double>::quiet_NaN();

@@ -65,7 +65,9 @@ TEST(MpiScenarioDispatchTest, DispatchedEvaluationMatchesTheLocalLoopBitForBit) 
   const ClosedLoopObjective local(space, spec, set, runner, ObjectiveOptions{}, x.duration, &pool);
   ClosedLoopObjective dispatched(space, spec, set, runner, ObjectiveOptions{}, x.duration, nullptr);
   MpiScenarioDispatch dispatch(MpiWorld{}, spec, set, runner, &pool);
-  dispatched.SetDispatch([&dispatch](const ControllerSpec& s) { return dispatch.Run(s); });
+  dispatched.SetDispatch([&dispatch](const ControllerSpec& s, const std::vector<EarlyStop>& stops) {
+    return dispatch.Run(s, stops);
+  });
 
   std::vector<double> u = space.Encode(NumericGains(spec));
   u[0] = 0.3;  // a candidate other than the start
@@ -86,7 +88,9 @@ TEST(MpiScenarioDispatchTest, DispatchedEvaluationMatchesTheLocalLoopBitForBit) 
 TEST(MpiScenarioDispatchTest, OnlyRankZeroDrivesRounds) {
   const ControllerSpec spec = DefaultSpec("pi-d");
   const ScenarioSet set = MakeScenarios(PlantParams<double>{}, ScenarioOptions{});
-  const ScenarioRunner runner = [](const ControllerSpec&, const Scenario&) { return Metrics{}; };
+  const ScenarioRunner runner = [](const ControllerSpec&, const Scenario&, const EarlyStop&) {
+    return Metrics{};
+  };
   MpiScenarioDispatch worker(MpiWorld{1, 2}, spec, set, runner, nullptr);
   EXPECT_THROW(worker.Run(spec), InputError);
   EXPECT_THROW(MpiScenarioDispatch(MpiWorld{2, 2}, spec, set, runner, nullptr), InputError);

@@ -120,7 +120,7 @@ TEST(Requirements, AreConstraintsOfTheObjective) {
   ObjectiveOptions o;
   o.requirements = ParseRequirements("settle=0.2,overshoot=5%");
   // Settling grows with |step|: 0.1 s per mm; overshoot 2 % of every step.
-  auto runner = [](const ControllerSpec&, const Scenario& s) {
+  auto runner = [](const ControllerSpec&, const Scenario& s, const EarlyStop&) {
     Metrics m = StepRun(100.0 * std::abs(s.step), true, 0.0, 0.02 * std::abs(s.step));
     m.envelope_defined = true;
     m.envelope_min_margin_m = 1e-3;

@@ -38,6 +38,12 @@ struct Metrics {
   std::size_t envelope_clamped_samples = 0;  ///< samples where the controller clamped h
   bool diverged = false;                     ///< the run blew up; the rest was scored as |e| = kDivergedError
   std::size_t samples = 0;                   ///< samples scored
+  /// The run was stopped early (sim/closed_loop.h EarlyStop): every field above covers only the
+  /// samples simulated, so ITAE, saturation, chattering, overshoot and the envelope's violation are
+  /// lower bounds of the full run's (they only grow), the settling fields are not.
+  bool stopped_early = false;
+  std::size_t samples_simulated = 0;  ///< closed-loop samples run (0 when not told)
+  std::size_t samples_planned = 0;    ///< samples the full run has (0 when not told)
 };
 
 /// The band a settling time was measured in, to print beside it: "±2 % band = ±20 um" (a fraction
@@ -67,6 +73,10 @@ class MetricsAccumulator {
   Metrics Finish() const;
   /// Marks the run diverged (the caller adds the remaining penalty samples).
   void SetDiverged() { diverged_ = true; }
+  /// The ITAE so far [m·s²]: a lower bound of the final one, what an early stop compares.
+  double itae_so_far() const { return itae_; }
+  /// The envelope was left at some sample so far (it stays left).
+  bool envelope_violated_so_far() const { return envelope_violated_; }
 
  private:
   MetricsOptions opt_;

@@ -9,6 +9,7 @@
 // of a trace therefore follows the log convention (README.md, "File formats").
 
 #include <cstddef>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -52,20 +53,38 @@ class VectorTrace : public TraceSink {
   std::vector<TraceRow> rows;
 };
 
+/// Stops a run once it can no longer matter (the tuner's early stop): every `check_every` samples
+/// the loop compares the ITAE so far — a lower bound of the final ITAE, which only grows — against
+/// `itae_limit_m_s2`, and (when `on_envelope_violation`) whether the PPC envelope has been left,
+/// which no later sample undoes. Checked every ~100 samples, not per sample, so the hot loop pays
+/// one integer compare; the default (inactive) never checks, and the run's numerics are those of a
+/// run without it. The stop depends only on this run's own samples: deterministic.
+struct EarlyStop {
+  double itae_limit_m_s2 = std::numeric_limits<double>::infinity();
+  bool on_envelope_violation = false;
+  std::size_t check_every = 100;
+  bool active() const {
+    return check_every > 0 &&
+           (itae_limit_m_s2 < std::numeric_limits<double>::infinity() || on_envelope_violation);
+  }
+};
+
 struct ClosedLoopResult {
   Metrics metrics;
-  bool diverged = false;    ///< plant state non-finite / beyond SimOptions limits, or bad inputs
-  std::string message;      ///< why, when diverged
-  std::size_t samples = 0;  ///< samples simulated before the end (or the divergence)
+  bool diverged = false;       ///< plant state non-finite / beyond SimOptions limits, or bad inputs
+  std::string message;         ///< why, when diverged
+  std::size_t samples = 0;     ///< samples simulated before the end (or the divergence, or the stop)
+  bool stopped_early = false;  ///< EarlyStop ended the run: metrics cover the samples run only
 };
 
 /// Runs one closed-loop experiment. `plant` is simulated; `model` is what the controller's copy
 /// assumes (friction copy, valve inverse, DAC limits). Never throws on numerics: an invalid gain
 /// set or experiment, a NaN or a blow-up returns diverged = true with finite penalty metrics
 /// (remaining samples scored at |e| = kDivergedError). Thread-safe (no globals; noise from a
-/// local GaussianNoise seeded with exp.seed). Allocates nothing per sample unless traced.
+/// local GaussianNoise seeded with exp.seed). Allocates nothing per sample unless traced. `stop`
+/// may end the run early (metrics.stopped_early; see EarlyStop).
 ClosedLoopResult RunClosedLoop(const PlantParams<double>& plant, const PlantParams<double>& model,
                                const ControllerSpec& spec, const Experiment& exp, TraceSink* trace = nullptr,
-                               const SimOptions& sim = {});
+                               const SimOptions& sim = {}, const EarlyStop& stop = {});
 
 }  // namespace pneutune

@@ -22,15 +22,42 @@
 // (a failed scenario counts as the chattering limit and the whole run in saturation).
 // A diverged run (or any non-finite metric) scores c_s = 10·failure_cost and counts as an
 // envelope violation: a finite penalty, never NaN.
+//
+// Early stop (ObjectiveOptions::early_stop). Told the incumbent I (the best feasible cost the
+// optimizer has before this evaluation), each scenario's run stops once its own normalized ITAE
+// so far exceeds T = I·(1 + early_stop_margin), and (ppc-smc with the envelope constraint) once
+// it has left its envelope. Why that is sound and deterministic:
+//   * c_s only grows along the run, and both aggregates are >= every c_s (sum: the other
+//     scenarios add >= 0; max: trivially), so one scenario's bound above T already puts the
+//     whole cost above T > I. The rule uses that scenario's own run and the fixed T only, never
+//     the other scenarios' progress, so whichever thread or rank runs which scenario, and
+//     whenever, every run stops at the same sample. (A sum could stop sooner by feeding each
+//     scenario the partial sums of the others, but that is a race in parallel; running the
+//     scenarios in a fixed sequence instead would give up the parallelism that pays more.)
+//   * An envelope violation makes the candidate infeasible (g_envelope > 0), and the incumbent
+//     is feasible, so it ranks behind the incumbent whatever its cost.
+//   * I is the value at the start of the evaluation, passed in, never updated meanwhile.
+// A stopped evaluation (Evaluation::stopped) scores cost = max(the aggregate of the runs as far
+// as they went, T) — the stopped runs' partial metrics go through the rules above unchanged, so
+// its constraints are what those give (saturation, chattering, overshoot and the envelope are
+// lower bounds of the full run's; a violation found stays one) — and the optimizer never takes
+// it as the best. The search does see other values than without early stop at those points (a
+// bound >= 1.5·I instead of the full cost), so its path, and the tuned gains, may differ.
+// Margin 0.5: far outside the 1 % tie and flatness windows and the 6-digit cost rounding, so a
+// stopped point is never near the optimum; small enough that the ±3 mm steps, which pile up their
+// ITAE early, stop well before the end; large enough that the search still sees a stopped point
+// as at least 1.5× worse than the best, not as a slightly worse one it might step towards.
 
 #include <cstddef>
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
 #include "pneutune/control/gains.h"
 #include "pneutune/metrics/metrics.h"
 #include "pneutune/model/plant_params.h"
+#include "pneutune/sim/closed_loop.h"
 #include "pneutune/sim/experiment.h"
 #include "pneutune/tune/decision_vars.h"
 #include "pneutune/tune/optimize.h"
@@ -50,15 +77,21 @@ struct ObjectiveOptions {
   bool envelope_constraint = true;         ///< ppc-smc: the envelope must hold in every scenario
   double failure_cost = 2e-3;              ///< [m·s²] see above
   Requirements requirements;               ///< step-response requirements, each a constraint
+  bool early_stop = false;                 ///< stop hopeless candidates' runs early (see above)
+  double early_stop_margin = 0.5;          ///< stop when a scenario's cost so far > I·(1 + margin)
   void Validate() const;
 };
 
-/// Runs one scenario: metrics of the closed loop with `spec` (thread-safe, non-throwing).
-using ScenarioRunner = std::function<Metrics(const ControllerSpec& spec, const Scenario& s)>;
+/// Runs one scenario: metrics of the closed loop with `spec` (thread-safe, non-throwing), stopped
+/// early as `stop` says (an inactive EarlyStop{} runs it in full).
+using ScenarioRunner =
+    std::function<Metrics(const ControllerSpec& spec, const Scenario& s, const EarlyStop& stop)>;
 
-/// Runs every scenario of one evaluation and returns the metrics in scenario order (the MPI
-/// dispatch spreads them over ranks); the objective then reduces them exactly as its own loop.
-using ScenarioDispatch = std::function<std::vector<Metrics>(const ControllerSpec& spec)>;
+/// Runs every scenario of one evaluation (scenario i with stops[i]) and returns the metrics in
+/// scenario order (the MPI dispatch spreads them over ranks); the objective then reduces them
+/// exactly as its own loop.
+using ScenarioDispatch =
+    std::function<std::vector<Metrics>(const ControllerSpec& spec, const std::vector<EarlyStop>& stops)>;
 
 /// The production runner: RunClosedLoop on set.plants[s.plant] with the controller's copy on
 /// `model`, the experiment `base` with step = s.step and seed = s.noise_seed.
@@ -88,10 +121,19 @@ class ClosedLoopObjective {
   /// What the optimizer calls: throws EvaluationStopped (stop_signal.h) if a stop is requested
   /// before the last scenario has run, so that a stop does not wait for a whole evaluation.
   Evaluation operator()(const std::vector<double>& u) const { return EvaluateSpec(SpecAt(u), true).eval; }
+  /// The same, told the incumbent (Problem::bounded_objective): with early_stop on, may stop it.
+  Evaluation Bounded(const std::vector<double>& u, double incumbent) const {
+    return EvaluateSpec(SpecAt(u), true, incumbent).eval;
+  }
+  /// The per-scenario stops for an incumbent (inactive ones when early_stop is off or there is no
+  /// finite incumbent).
+  std::vector<EarlyStop> StopsFor(const ControllerSpec& spec, double incumbent) const;
   /// Everything about one point (for the report of the best one).
   Detail Evaluate(const std::vector<double>& u) const { return EvaluateSpec(SpecAt(u)); }
   /// Everything about a given gain set (e.g. the start gains).
-  Detail EvaluateSpec(const ControllerSpec& spec, bool stoppable = false) const;
+  /// `incumbent` (+inf = none) enables the early stop (ObjectiveOptions::early_stop).
+  Detail EvaluateSpec(const ControllerSpec& spec, bool stoppable = false,
+                      double incumbent = std::numeric_limits<double>::infinity()) const;
 
   ControllerSpec SpecAt(const std::vector<double>& u) const;
   /// Replaces the local scenario loop (pool or serial) by `dispatch`; an empty one restores it.

@@ -4,7 +4,9 @@
 //
 // Every rank builds the same scenario set and objective from the same inputs; rank 0 alone drives
 // NLopt, writes outputs, checkpoints and progress. One evaluation is one round:
-//   1. rank 0 broadcasts the candidate's numeric gains (in gains-key order) with a command word;
+//   1. rank 0 broadcasts the candidate's numeric gains (in gains-key order) with a command word,
+//      and every scenario's early stop (ITAE limit, envelope flag): the same limits reach the
+//      rank that runs the scenario, so it stops at the same sample as a 1-rank run;
 //   2. every rank runs its share of the scenarios, scenario i on rank i mod N (threads inside a
 //      rank as without MPI), each metrics record into its own slot;
 //   3. the records are gathered on rank 0 into their fixed scenario slots, byte for byte, together
@@ -43,7 +45,8 @@ class MpiScenarioDispatch {
 
   /// Rank 0: the metrics of `spec` on every scenario, in scenario order. Throws InputError on a
   /// rank other than 0, or for a spec whose gain keys differ from `base`'s.
-  std::vector<Metrics> Run(const ControllerSpec& spec);
+  /// `stops` (one per scenario, or empty = none) as ScenarioDispatch.
+  std::vector<Metrics> Run(const ControllerSpec& spec, const std::vector<EarlyStop>& stops = {});
   /// Rank 0: ends the workers' Serve() loops; later calls do nothing.
   void Finish();
   /// Ranks > 0: serves rounds until rank 0 calls Finish(). Returns at once on rank 0.
@@ -59,7 +62,7 @@ class MpiScenarioDispatch {
 
  private:
   // Runs this rank's scenarios of `spec` into records_ (slot j = j-th local scenario).
-  void RunLocal(const ControllerSpec& spec);
+  void RunLocal(const ControllerSpec& spec, const std::vector<EarlyStop>& stops);
   // One round on any rank: gains_ holds the broadcast command + gains.
   bool Round(std::vector<Metrics>* all);
 
@@ -70,7 +73,8 @@ class MpiScenarioDispatch {
   ThreadPool* pool_;
   std::vector<std::size_t> local_;
   std::size_t num_gains_ = 0, max_per_rank_ = 0;
-  std::vector<double> gains_;     // [command, gain values in key order]
+  std::vector<double> gains_;     // [command, gain values in key order, (limit, envelope) per scenario]
+  std::vector<EarlyStop> stops_;  // per scenario, decoded from gains_
   std::vector<Metrics> records_;  // this rank's results, max_per_rank_ slots
   bool finished_ = false;
   MpiRoundStats stats_;

@@ -29,6 +29,11 @@ struct Evaluation {
   /// Secondary criteria, lower is better, compared in order among points whose costs tie within
   /// OptimizeOptions::tie_tolerance_rel (e.g. how aggressive the gains are). May be empty.
   std::vector<double> tie_keys;
+  /// The objective stopped this evaluation early (see Problem::bounded_objective): `cost` is a
+  /// deterministic lower bound known to exceed the incumbent, so the point is never the best, a
+  /// tie or near-optimal.
+  bool stopped = false;
+  double work = 1.0;  ///< fraction of a full evaluation's simulation it ran (for the report)
 };
 
 /// The value that replaces NaN/inf so that no NaN ever reaches NLopt.
@@ -45,6 +50,12 @@ struct Problem {
                                      ///< there is no global stage
   std::size_t num_constraints = 0;
   Objective objective;
+  /// Optional, used instead of `objective` when set: also told the incumbent, the raw cost of the
+  /// best feasible point evaluated before this one (+inf while there is none). It may then stop a
+  /// hopeless evaluation early and return Evaluation::stopped with a cost > incumbent. The
+  /// incumbent is a function of the evaluations before, in order, so a resumed run that replays
+  /// its journal hands every later evaluation the same incumbent as an uninterrupted run.
+  std::function<Evaluation(const std::vector<double>& x, double incumbent)> bounded_objective;
   /// Throws InputError for mismatched sizes, an empty or inverted box, x0 outside it.
   void Validate() const;
 };
@@ -163,7 +174,9 @@ struct OptimizeResult {
   std::vector<std::vector<double>> near_optimal;
   bool interrupted = false;  ///< a stop was requested (StopRequested()) before the end
   bool resumed = false;
-  std::size_t replayed = 0;  ///< evaluations answered from the resumed checkpoint's journal
+  std::size_t replayed = 0;     ///< evaluations answered from the resumed checkpoint's journal
+  std::size_t early_stops = 0;  ///< evaluations stopped early (Evaluation::stopped), replayed ones included
+  double work_saved_fraction = 0.0;  ///< 1 − mean Evaluation::work over all evaluations
   double elapsed_s = 0.0;
 };
 

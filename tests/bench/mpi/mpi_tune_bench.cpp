@@ -41,7 +41,7 @@ void BM_MpiRound(benchmark::State& state) {
 BENCHMARK(BM_MpiRound)->Name("BM_MpiRound/4")->UseRealTime()->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_MpiRound)->Name("BM_MpiRound/204")->UseRealTime()->Unit(benchmark::kMicrosecond);
 
-Metrics Nothing(const ControllerSpec&, const Scenario&) { return Metrics{}; }
+Metrics Nothing(const ControllerSpec&, const Scenario&, const EarlyStop&) { return Metrics{}; }
 
 // One phase: every rank builds the same dispatch; rank 0 runs the benchmarks matching `filter`.
 // (Google Benchmark's default reporter does not survive a second run: one explicit reporter.)
