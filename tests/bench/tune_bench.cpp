@@ -52,17 +52,19 @@ void BM_TuneRun(benchmark::State& state, const char* budget, bool early_stop) {
   o.optimizer.local_evals = b.local_evals;
   o.threads = static_cast<std::size_t>(state.range(0));
   std::size_t evals = 0;
-  double ratio = 0, stopped = 0, saved = 0;
+  double ratio = 0, stopped = 0, saved = 0, best = 0;
   for (auto _ : state) {
     const TuneResult r = Tune(plant, plant, o);
     evals += r.optimization.evaluations;
     stopped += static_cast<double>(r.optimization.early_stops);
     saved += r.optimization.work_saved_fraction;
+    best = r.best_detail.eval.cost;
     ratio = r.best_detail.metrics[0].itae_m_s2 / r.start_detail.metrics[0].itae_m_s2;
   }
   state.counters["evals"] = static_cast<double>(evals) / static_cast<double>(state.iterations());
   state.counters["evals/s"] = benchmark::Counter(static_cast<double>(evals), benchmark::Counter::kIsRate);
   state.counters["itae_ratio_1mm"] = ratio;  // tuned / Table 2 on the default experiment
+  state.counters["best_cost"] = best;        // to compare the runs with and without early stop
   state.counters["early_share"] = evals > 0 ? stopped / static_cast<double>(evals) : 0.0;
   state.counters["samples_saved"] = saved / static_cast<double>(state.iterations());
 }

@@ -41,39 +41,53 @@ function(read_result file out_gains out_cost out_evals out_ranks)
   set(${out_ranks} "${ranks}" PARENT_SCOPE)
 endfunction()
 
-# 1 rank: the binary run directly (no launcher: MPI is not even initialized), 2 threads.
-execute_process(COMMAND "${TUNE}" ${args} --threads 2 --out "${WORK}/g1.json" RESULT_VARIABLE rc
-                OUTPUT_VARIABLE out ERROR_VARIABLE err TIMEOUT 300)
-if(NOT rc EQUAL 0)
-  message(FATAL_ERROR "1 rank: exit ${rc}\n${out}\n${err}")
-endif()
-read_result("${WORK}/g1.json" gains1 cost1 evals1 ranks1)
-if(NOT ranks1 EQUAL 1)
-  message(FATAL_ERROR "1 rank: tuning.run.mpi_ranks: expected 1, got ${ranks1}")
-endif()
-
-# 2 ranks (2 scenarios each, 1 thread) and 3 ranks (2 + 1 + 1 scenarios, uneven slots).
-foreach(np 2 3)
-  execute_process(COMMAND ${CMAKE_COMMAND} -E env ${mpi_env} "${MPIEXEC}" ${mpi_flags} -np ${np} "${TUNE}" ${args}
-                          --threads 1 --out "${WORK}/g${np}.json"
-                  RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err TIMEOUT 300)
+# Without and with --early-stop: a stopped run depends only on its own scenario and the incumbent
+# rank 0 broadcasts with the gains, so the ranks stop at the same samples as the 1-rank run.
+foreach(es off on)
+  # 1 rank: the binary run directly (no launcher: MPI is not even initialized), 2 threads.
+  execute_process(COMMAND "${TUNE}" ${args} --early-stop ${es} --threads 2 --out "${WORK}/g1${es}.json" RESULT_VARIABLE rc
+                  OUTPUT_VARIABLE out ERROR_VARIABLE err TIMEOUT 300)
   if(NOT rc EQUAL 0)
-    message(FATAL_ERROR "${np} ranks: exit ${rc}\n${out}\n${err}")
+    message(FATAL_ERROR "1 rank: exit ${rc}\n${out}\n${err}")
   endif()
-  read_result("${WORK}/g${np}.json" gains cost evals ranks)
-  if(NOT ranks EQUAL np)
-    message(FATAL_ERROR "${np} ranks: tuning.run.mpi_ranks: expected ${np}, got ${ranks}")
+  read_result("${WORK}/g1${es}.json" gains1 cost1 evals1 ranks1)
+  file(READ "${WORK}/g1${es}.json" _g)
+  string(JSON stops1 GET "${_g}" tuning early_stops evaluations)
+  if(es STREQUAL "on" AND stops1 EQUAL 0)
+    message(FATAL_ERROR "early stop on: no evaluation was stopped early (the test then checks nothing)")
   endif()
-  if(NOT gains STREQUAL gains1)
-    message(FATAL_ERROR "${np} ranks: gains differ from the 1-rank run\n1: ${gains1}\n${np}: ${gains}")
+  if(NOT ranks1 EQUAL 1)
+    message(FATAL_ERROR "1 rank: tuning.run.mpi_ranks: expected 1, got ${ranks1}")
   endif()
-  if(NOT cost STREQUAL cost1 OR NOT evals STREQUAL evals1)
-    message(FATAL_ERROR "${np} ranks: cost ${cost} after ${evals} evaluations, 1 rank: ${cost1} after ${evals1}")
-  endif()
-  file(GLOB extra "${WORK}/*.tmp.*")
-  if(extra)
-    message(FATAL_ERROR "${np} ranks: temporaries left behind: ${extra}")
-  endif()
+
+  # 2 ranks (2 scenarios each, 1 thread) and 3 ranks (2 + 1 + 1 scenarios, uneven slots).
+  foreach(np 2 3)
+    execute_process(COMMAND ${CMAKE_COMMAND} -E env ${mpi_env} "${MPIEXEC}" ${mpi_flags} -np ${np} "${TUNE}" ${args}
+                            --early-stop ${es} --threads 1 --out "${WORK}/g${np}${es}.json"
+                    RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err TIMEOUT 300)
+    if(NOT rc EQUAL 0)
+      message(FATAL_ERROR "${np} ranks: exit ${rc}\n${out}\n${err}")
+    endif()
+    read_result("${WORK}/g${np}${es}.json" gains cost evals ranks)
+    file(READ "${WORK}/g${np}${es}.json" _g)
+    string(JSON stops GET "${_g}" tuning early_stops evaluations)
+    if(NOT stops EQUAL stops1)
+      message(FATAL_ERROR "${np} ranks, early stop ${es}: ${stops} evaluations stopped early, 1 rank: ${stops1}")
+    endif()
+    if(NOT ranks EQUAL np)
+      message(FATAL_ERROR "${np} ranks: tuning.run.mpi_ranks: expected ${np}, got ${ranks}")
+    endif()
+    if(NOT gains STREQUAL gains1)
+      message(FATAL_ERROR "${np} ranks, early stop ${es}: gains differ from the 1-rank run\n1: ${gains1}\n${np}: ${gains}")
+    endif()
+    if(NOT cost STREQUAL cost1 OR NOT evals STREQUAL evals1)
+      message(FATAL_ERROR "${np} ranks: cost ${cost} after ${evals} evaluations, 1 rank: ${cost1} after ${evals1}")
+    endif()
+    file(GLOB extra "${WORK}/*.tmp.*")
+    if(extra)
+      message(FATAL_ERROR "${np} ranks: temporaries left behind: ${extra}")
+    endif()
+  endforeach()
 endforeach()
 
 # A bad input on the ranks: every rank names it, and all end with exit 2 (MPI_Abort) instead of
