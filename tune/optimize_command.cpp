@@ -150,10 +150,11 @@ tune::TuneOptions BuildOptions(const OptimizeArgs& a, const ControllerSpec& star
   o.objective.max_saturation_s = a.max_saturation;
   o.objective.max_chattering_V_per_s = a.max_chattering;
   o.objective.envelope_constraint = !a.no_envelope_constraint;
-  if (a.early_stop != "on" && a.early_stop != "off") {
-    throw InputError("--early-stop: expected on or off, got '" + a.early_stop + "'");
+  if (a.early_stop != "on" && a.early_stop != "off" && a.early_stop != "itae") {
+    throw InputError("--early-stop: expected on, itae or off, got '" + a.early_stop + "'");
   }
-  o.objective.early_stop = a.early_stop == "on";
+  o.objective.early_stop = a.early_stop != "off";
+  o.objective.early_stop_envelope = a.early_stop == "on";
   o.objective.early_stop_margin = a.early_stop_margin;
   if (!a.require.empty()) o.objective.requirements = tune::ParseRequirements(a.require);
   o.experiment = BuildExperiment(a);
@@ -497,9 +498,9 @@ void AddOptimizeCommand(CLI::App& app) {
   cmd->add_flag("--no-envelope-constraint", a->no_envelope_constraint, "Do not constrain the PPC envelope");
   cmd->add_option("--early-stop", a->early_stop,
                   "Stop a candidate's runs once its ITAE so far exceeds the best feasible cost by the margin "
-                  "(or, ppc-smc, it left its envelope): on or off (default off; results stay bit-identical "
-                  "for any --threads and MPI ranks either way)")
-      ->type_name("on|off");
+                  "(or, ppc-smc, it left its envelope): on, itae (the ITAE bound only) or off (default off; "
+                  "results stay bit-identical for any --threads and MPI ranks either way)")
+      ->type_name("on|itae|off");
   cmd->add_option("--early-stop-margin", a->early_stop_margin,
                   "Stop when a scenario's cost so far > best·(1 + MARGIN) (default 0.5)")
       ->type_name("F");

@@ -82,7 +82,8 @@ std::vector<EarlyStop> ClosedLoopObjective::StopsFor(const ControllerSpec& spec,
   std::vector<EarlyStop> stops(set_.scenarios.size());
   const double t = StopThreshold(options_, incumbent);
   if (!std::isfinite(t)) return stops;
-  const bool envelope = options_.envelope_constraint && spec.kind() == ControllerKind::kPpcSmc;
+  const bool envelope =
+      options_.early_stop_envelope && options_.envelope_constraint && spec.kind() == ControllerKind::kPpcSmc;
   for (std::size_t i = 0; i < stops.size(); ++i) {
     // c_s = ITAE_s·scale_s > T ⇔ ITAE_s > T/scale_s: the limit in the run's own unit.
     stops[i].itae_limit_m_s2 = t / ScaleOf(options_, set_.scenarios[i]);

@@ -53,7 +53,10 @@ nlohmann::json ObjectiveJson(const ObjectiveOptions& o) {
                       {"failure_cost_m_s2", o.failure_cost},
                       {"early_stop", o.early_stop}};
   // Part of the problem (the checkpoint compares it): a stopped evaluation's value differs.
-  if (o.early_stop) j["early_stop_margin"] = o.early_stop_margin;
+  if (o.early_stop) {
+    j["early_stop_margin"] = o.early_stop_margin;
+    j["early_stop_envelope"] = o.early_stop_envelope;
+  }
   if (o.requirements.any()) j["requirements"] = o.requirements.ToText();
   return j;
 }

@@ -198,6 +198,7 @@ TEST(EarlyStopTest, SameGainsForOneAndTwoThreads) {
   const nlohmann::json t = TuningSection(two, o, Provenance{});
   EXPECT_EQ(t["objective"]["early_stop"], true);
   EXPECT_EQ(t["objective"]["early_stop_margin"], 0.5);
+  EXPECT_EQ(t["objective"]["early_stop_envelope"], true);
   EXPECT_EQ(t["early_stops"]["evaluations"], two.optimization.early_stops);
   EXPECT_GT(t["early_stops"]["samples_saved_fraction"].get<double>(), 0.0);
 }

@@ -79,6 +79,7 @@ struct ObjectiveOptions {
   Requirements requirements;               ///< step-response requirements, each a constraint
   bool early_stop = false;                 ///< stop hopeless candidates' runs early (see above)
   double early_stop_margin = 0.5;          ///< stop when a scenario's cost so far > I·(1 + margin)
+  bool early_stop_envelope = true;         ///< ppc-smc: also stop a run that left its envelope
   void Validate() const;
 };
 
