@@ -239,9 +239,8 @@ void AddExportCommand(CLI::App& app) {
       "pneutune_controller.h "
       "and pneutune_controller.c (pneutune_ctrl_reset, pneutune_ctrl_step: u per sample; double, or float "
       "with "
-      "-DPNEUTUNE_SINGLE_PRECISION=1), bit for bit the simulator's controller in double (README \"Deploying "
-      "to "
-      "the DSP\"). SOURCE_DATE_EPOCH fixes the date for reproducible output.\n"
+      "-DPNEUTUNE_SINGLE_PRECISION=1), bit for bit the simulator's controller in double (docs/deployment.md, "
+      "\"Deploying to the DSP\"). SOURCE_DATE_EPOCH fixes the date for reproducible output.\n"
       "Example: pneutune-tune export --gains data/gains/default-ppc-smc.json --plant "
       "data/plants/paper-table2.json --header gains.h --json gains.json --c-source dsp");
   cmd->add_option("--gains", args->gains, "Gains file to export")->required()->type_name("G.json");
